@@ -1,1 +1,92 @@
-//! (under construction)
+//! The parse stage: source text → pest pairs → spanned AST ([`ast::File`]).
+//!
+//! The grammar lives in `grammar/sync.pest`. [`parse`] guards the parser
+//! against inputs that would exhaust the stack or take unbounded time (size,
+//! bracket nesting, pest's call limit), runs pest, and hands the pairs to
+//! [`lower`], the one module that walks pest pairs.
+
+pub mod ast;
+mod error;
+mod lower;
+#[cfg(test)]
+mod tests;
+
+pub use error::SyntaxError;
+
+use crate::span::{SourceId, Span};
+use pest::Parser as _;
+
+/// The pest parser generated from `grammar/sync.pest`.
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/sync.pest"]
+pub(crate) struct SyncParser;
+
+/// Largest source file accepted, in bytes.
+pub const MAX_SOURCE_BYTES: usize = 4 * 1024 * 1024;
+
+/// Deepest bracket nesting accepted (`(`, `[`, `{` together).
+pub const MAX_NESTING: usize = 64;
+
+/// Bound on pest's rule calls per file, so that no input makes parsing
+/// take unbounded time.
+const PEST_CALL_LIMIT: usize = 50_000_000;
+
+/// Parses one file into its AST, or returns the syntax error that stopped it.
+pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
+    if text.len() > MAX_SOURCE_BYTES {
+        return Err(SyntaxError::TooLarge {
+            span: Span::file_start(source),
+            size: text.len(),
+            limit: MAX_SOURCE_BYTES,
+        });
+    }
+    check_nesting(source, text)?;
+    pest::set_call_limit(std::num::NonZeroUsize::new(PEST_CALL_LIMIT));
+    let pairs = SyncParser::parse(Rule::file, text)
+        .map_err(|error| error::from_pest(source, text, error))?;
+    lower::file(source, pairs)
+}
+
+/// Rejects bracket nesting deeper than [`MAX_NESTING`] before pest sees it,
+/// so that recursion in the parser, the lowering and every later stage
+/// stays bounded. Brackets inside comments and strings are not counted.
+fn check_nesting(source: SourceId, text: &str) -> Result<(), SyntaxError> {
+    let bytes = text.as_bytes();
+    let mut depth = 0usize;
+    let mut i = 0usize;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Err(SyntaxError::TooDeep {
+                        span: Span::new(source, i, i + 1),
+                        limit: MAX_NESTING,
+                    });
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    Ok(())
+}

@@ -1,0 +1,884 @@
+//! Errors and warnings of the check stage: names, imports, units, shapes,
+//! graph and physics. Every variant is data (spans and the facts behind its
+//! message and help); warnings carry `severity(Warning)`.
+
+use crate::check::units::Dim;
+use crate::span::Span;
+use miette::Diagnostic;
+use thiserror::Error;
+
+/// A problem found while resolving and checking a scenario.
+#[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
+pub enum CheckError {
+    // ------------------------------------------------------------ names --
+    /// A name used in an expression is not defined.
+    #[error("unknown name `{name}`")]
+    #[diagnostic(code(sync::check::unknown_name))]
+    UnknownName {
+        /// Where it was used.
+        #[label("not defined here")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// Suggestion or list of what is in scope.
+        #[help]
+        help: String,
+    },
+    /// A robot names a model that is neither declared nor imported.
+    #[error("unknown model `{name}`")]
+    #[diagnostic(code(sync::check::unknown_model))]
+    UnknownModel {
+        /// Where it was named.
+        #[label("no model of this name is declared or imported")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A graph, disturbance or override names a robot that does not exist.
+    #[error("unknown robot `{name}`")]
+    #[diagnostic(code(sync::check::unknown_robot))]
+    UnknownRobot {
+        /// Where it was named.
+        #[label("no robot of this name")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A robot sets a parameter its model does not have.
+    #[error("unknown parameter `{name}` of model `{model}`")]
+    #[diagnostic(code(sync::check::unknown_parameter))]
+    UnknownParameter {
+        /// Where it was set.
+        #[label("`{model}` has no parameter of this name")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// The model.
+        model: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A block has a setting it does not know.
+    #[error("unknown setting `{name}` in `{block}`")]
+    #[diagnostic(code(sync::check::unknown_setting))]
+    UnknownSetting {
+        /// Where it was written.
+        #[label("not a setting of `{block}`")]
+        span: Span,
+        /// The setting's name.
+        name: String,
+        /// The block (`controller`, `simulate`).
+        block: &'static str,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A call names a function the language does not have.
+    #[error("unknown function `{name}`")]
+    #[diagnostic(code(sync::check::unknown_function))]
+    UnknownFunction {
+        /// Where it was called.
+        #[label("no function of this name")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A joint limit or velocity names a joint the model does not have.
+    #[error("unknown joint `{name}` of model `{model}`")]
+    #[diagnostic(code(sync::check::unknown_joint))]
+    UnknownJoint {
+        /// Where it was named.
+        #[label("not a joint of `{model}`")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// The model.
+        model: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A word setting (`method`, `objective`, ...) has a value it does not know.
+    #[error("expected {expected}, found `{found}`")]
+    #[diagnostic(code(sync::check::unknown_word))]
+    UnknownWord {
+        /// Where it was written.
+        #[label("not a valid `{setting}`")]
+        span: Span,
+        /// The setting.
+        setting: &'static str,
+        /// The accepted words, in words.
+        expected: String,
+        /// What was written.
+        found: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A graph generator that does not exist.
+    #[error("unknown graph generator `{name}`")]
+    #[diagnostic(code(sync::check::unknown_generator))]
+    UnknownGenerator {
+        /// Where it was written.
+        #[label("not a generator")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// Something is declared twice.
+    #[error("{what} `{name}` is defined twice")]
+    #[diagnostic(code(sync::check::duplicate), help("remove one of the two, or rename it"))]
+    Duplicate {
+        /// The second definition.
+        #[label("defined again here")]
+        span: Span,
+        /// The first definition.
+        #[label("first defined here")]
+        first: Span,
+        /// What kind of thing.
+        what: &'static str,
+        /// Its name.
+        name: String,
+    },
+
+    // ---------------------------------------------------------- imports --
+    /// `use std::...` names a module the standard library does not have.
+    #[error("unknown standard-library module `{name}`")]
+    #[diagnostic(code(sync::check::unknown_module))]
+    UnknownModule {
+        /// Where it was named.
+        #[label("not in the standard library")]
+        span: Span,
+        /// The module.
+        name: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// `use std::module::Name` names a model the module does not declare.
+    #[error("module `{module}` has no model `{name}`")]
+    #[diagnostic(code(sync::check::unknown_import))]
+    UnknownImport {
+        /// Where it was named.
+        #[label("not declared in `{module}`")]
+        span: Span,
+        /// The module.
+        module: String,
+        /// The model.
+        name: String,
+        /// Suggestion.
+        #[help]
+        help: String,
+    },
+    /// A `use` path that does not start with `std`.
+    #[error("expected a path starting with `std`, found `{path}`")]
+    #[diagnostic(
+        code(sync::check::bad_use_path),
+        help("write `use std::planar2::Planar2`, or a quoted file path: `use \"./arm.sync\"`")
+    )]
+    BadUsePath {
+        /// The path.
+        #[label("not a standard-library path")]
+        span: Span,
+        /// The path as written.
+        path: String,
+    },
+    /// `use "file"` names a file that cannot be read.
+    #[error("cannot read `{path}`: {reason}")]
+    #[diagnostic(
+        code(sync::check::missing_file),
+        help("the path is relative to the importing file's folder; check its spelling")
+    )]
+    MissingFile {
+        /// The string literal.
+        #[label("imported here")]
+        span: Span,
+        /// The resolved path.
+        path: String,
+        /// Why it cannot be read.
+        reason: String,
+    },
+    /// Files import each other in a cycle.
+    #[error("import cycle: {chain}")]
+    #[diagnostic(
+        code(sync::check::import_cycle),
+        help("move the shared models into a file that imports neither")
+    )]
+    ImportCycle {
+        /// The `use` that closes the cycle.
+        #[label("this import closes the cycle")]
+        span: Span,
+        /// The files of the cycle, `a -> b -> a`.
+        chain: String,
+    },
+    /// An imported file declares a scenario.
+    #[error("expected only models in an imported file, found scenario `{name}`")]
+    #[diagnostic(
+        code(sync::check::imported_scenario),
+        help("move the scenario into its own file; imported files may hold models only")
+    )]
+    ImportedScenario {
+        /// The scenario's name.
+        #[label("scenario in an imported file")]
+        span: Span,
+        /// Its name.
+        name: String,
+    },
+    /// The root file has no scenario, or more than one.
+    #[error("expected exactly one scenario, found {found}")]
+    #[diagnostic(
+        code(sync::check::scenario_count),
+        help("write one `scenario name {{ ... }}` per file")
+    )]
+    ScenarioCount {
+        /// The file start or the second scenario.
+        #[label("here")]
+        span: Span,
+        /// How many were found.
+        found: usize,
+    },
+
+    // ------------------------------------------------------------ units --
+    /// An expression has the wrong dimension for where it is used.
+    #[error("expected {expected_name} ({expected}), found {found}")]
+    #[diagnostic(code(sync::check::unit_mismatch))]
+    UnitMismatch {
+        /// The expression.
+        #[label("this has unit {found}")]
+        span: Span,
+        /// The required dimension.
+        expected: Dim,
+        /// What it is called.
+        expected_name: String,
+        /// The dimension found.
+        found: Dim,
+        /// What to write.
+        #[help]
+        help: String,
+    },
+    /// A bare number where a unit is required.
+    #[error("expected {expected_name} in {expected}, found a bare number")]
+    #[diagnostic(code(sync::check::missing_unit))]
+    MissingUnit {
+        /// The number.
+        #[label("no unit")]
+        span: Span,
+        /// The required dimension.
+        expected: Dim,
+        /// What it is called.
+        expected_name: String,
+        /// What to write.
+        #[help]
+        help: String,
+    },
+    /// The two sides of `+` or `-` have different dimensions.
+    #[error("expected operands of `{op}` with the same unit, found {left} and {right}")]
+    #[diagnostic(
+        code(sync::check::operand_units),
+        help("convert one side so that both have the same unit")
+    )]
+    OperandUnits {
+        /// The left operand.
+        #[label("{left}")]
+        lhs: Span,
+        /// The right operand.
+        #[label("{right}")]
+        rhs: Span,
+        /// The operator.
+        op: &'static str,
+        /// The left dimension.
+        left: Dim,
+        /// The right dimension.
+        right: Dim,
+    },
+    /// A function needs a dimensionless argument (`sin`, `cos`, ...).
+    #[error("expected a dimensionless argument to `{func}`, found {found}")]
+    #[diagnostic(
+        code(sync::check::function_units),
+        help("divide by a unit to make it dimensionless, e.g. `sin(2 * pi * t / 1 s)`")
+    )]
+    FunctionUnits {
+        /// The argument.
+        #[label("this has unit {found}")]
+        span: Span,
+        /// The function.
+        func: &'static str,
+        /// The argument's dimension.
+        found: Dim,
+    },
+    /// An exponent that must be a constant integer (the base has a unit), or
+    /// a square root of a unit with odd exponents.
+    #[error("expected {expected}, found {found}")]
+    #[diagnostic(code(sync::check::bad_power), help("{help}"))]
+    BadPower {
+        /// The exponent or argument.
+        #[label("here")]
+        span: Span,
+        /// What was needed.
+        expected: &'static str,
+        /// What was found.
+        found: String,
+        /// What to write.
+        help: &'static str,
+    },
+    /// A value that must be known before the run depends on a variable.
+    #[error("expected a constant, found an expression of `{name}`")]
+    #[diagnostic(
+        code(sync::check::not_constant),
+        help("write a number with its unit here; `{name}` is only known during the run")
+    )]
+    NotConstant {
+        /// The variable.
+        #[label("not known before the run")]
+        span: Span,
+        /// Its name.
+        name: String,
+    },
+    /// `'` applied to something that is not a joint angle.
+    #[error("expected a joint angle before `'`, found {found}")]
+    #[diagnostic(
+        code(sync::check::bad_derivative),
+        help("write the velocity of a joint as `q1'`; other derivatives are not supported")
+    )]
+    BadDerivative {
+        /// The operand.
+        #[label("not a joint")]
+        span: Span,
+        /// What it was.
+        found: String,
+    },
+    /// A constant expression evaluates to NaN or infinity.
+    #[error("expected a finite value, found {value}")]
+    #[diagnostic(code(sync::check::not_finite), help("check for a division by zero or an overflow"))]
+    NotFinite {
+        /// The expression.
+        #[label("evaluates to {value}")]
+        span: Span,
+        /// The value.
+        value: f64,
+    },
+    /// A call with the wrong number of arguments.
+    #[error("expected {expected} argument(s) to `{func}`, found {found}")]
+    #[diagnostic(code(sync::check::arity), help("write `{usage}`"))]
+    Arity {
+        /// The call.
+        #[label("called here")]
+        span: Span,
+        /// The function.
+        func: String,
+        /// Expected count.
+        expected: usize,
+        /// Found count.
+        found: usize,
+        /// A correct call.
+        usage: &'static str,
+    },
+    /// A function that is not allowed where it is used.
+    #[error("`{func}` is not allowed {place}")]
+    #[diagnostic(code(sync::check::misplaced_function), help("{help}"))]
+    MisplacedFunction {
+        /// The call.
+        #[label("not allowed here")]
+        span: Span,
+        /// The function.
+        func: String,
+        /// Where it was used.
+        place: &'static str,
+        /// What to do.
+        help: &'static str,
+    },
+
+    // ----------------------------------------------------------- shapes --
+    /// A vector or matrix of the wrong shape.
+    #[error("expected {expected} for {what}, found {found}")]
+    #[diagnostic(code(sync::check::shape_mismatch))]
+    ShapeMismatch {
+        /// The value.
+        #[label("{found}")]
+        span: Span,
+        /// What the value is.
+        what: String,
+        /// The required shape.
+        expected: String,
+        /// The shape found.
+        found: String,
+        /// What to write.
+        #[help]
+        help: String,
+    },
+    /// Matrix arithmetic the language does not support.
+    #[error("expected a scalar operand of `{op}`, found {found}")]
+    #[diagnostic(
+        code(sync::check::matrix_operation),
+        help("only a number times a matrix is supported; write the matrix out")
+    )]
+    MatrixOperation {
+        /// The operation.
+        #[label("unsupported matrix operation")]
+        span: Span,
+        /// The operator.
+        op: &'static str,
+        /// The operand's shape.
+        found: String,
+    },
+    /// Robots of the network have different joint counts.
+    #[error("expected every robot to have {expected} joints, found {found} for `{name}`")]
+    #[diagnostic(
+        code(sync::check::joint_count),
+        help("synchronisation compares e_i - e_j joint by joint: use models with the same joint count")
+    )]
+    JointCount {
+        /// The robot.
+        #[label("`{model}` has {found} joints")]
+        span: Span,
+        /// The robot's name.
+        name: String,
+        /// Its model.
+        model: String,
+        /// The first robot's count.
+        expected: usize,
+        /// This robot's count.
+        found: usize,
+    },
+
+    // ---------------------------------------------------------- missing --
+    /// A robot leaves a model parameter unset.
+    #[error("missing parameter `{name}` of model `{model}` for robot `{robot}`")]
+    #[diagnostic(code(sync::check::missing_parameter))]
+    MissingParameter {
+        /// The robot's name.
+        #[label("`{name}` is not set")]
+        span: Span,
+        /// The robot.
+        robot: String,
+        /// The model.
+        model: String,
+        /// The parameter.
+        name: String,
+        /// What to write.
+        #[help]
+        help: String,
+    },
+    /// A model lacks a required definition.
+    #[error("model `{model}` has no `{what}`")]
+    #[diagnostic(code(sync::check::missing_definition), help("{help}"))]
+    MissingDefinition {
+        /// The model's name.
+        #[label("missing `{what}`")]
+        span: Span,
+        /// The model.
+        model: String,
+        /// The definition (`joints`, `inertia`, ...).
+        what: &'static str,
+        /// What to write.
+        help: &'static str,
+    },
+    /// A scenario lacks a required item.
+    #[error("scenario `{scenario}` has no {what}")]
+    #[diagnostic(code(sync::check::missing_item), help("{help}"))]
+    MissingItem {
+        /// The scenario's name.
+        #[label("missing {what}")]
+        span: Span,
+        /// The scenario.
+        scenario: String,
+        /// The item.
+        what: &'static str,
+        /// What to write.
+        help: &'static str,
+    },
+    /// A feature the grammar reserves but the checker does not support yet.
+    #[error("{what} are not supported yet")]
+    #[diagnostic(code(sync::check::not_supported), help("{help}"))]
+    NotSupported {
+        /// Where it was used.
+        #[label("not supported yet")]
+        span: Span,
+        /// The feature.
+        what: &'static str,
+        /// What to write instead.
+        help: &'static str,
+    },
+
+    // -------------------------------------------------------- intervals --
+    /// An interval whose lower bound exceeds its upper bound.
+    #[error("expected lower bound <= upper bound, found [{lo}, {hi}]")]
+    #[diagnostic(code(sync::check::inverted_interval), help("write the smaller bound first"))]
+    InvertedInterval {
+        /// The interval.
+        #[label("this interval is empty")]
+        span: Span,
+        /// Lower bound (SI).
+        lo: f64,
+        /// Upper bound (SI).
+        hi: f64,
+    },
+    /// An interval of zero width.
+    #[error("interval [{lo}, {hi}] has zero width")]
+    #[diagnostic(
+        code(sync::check::degenerate_interval),
+        severity(Warning),
+        help("remove the interval to state that the value is known exactly")
+    )]
+    DegenerateInterval {
+        /// The interval.
+        #[label("zero width")]
+        span: Span,
+        /// Lower bound (SI).
+        lo: f64,
+        /// Upper bound (SI).
+        hi: f64,
+    },
+    /// The identified estimate lies outside the uncertainty interval.
+    #[error("expected the estimate of `{name}` inside [{lo}, {hi}], found {estimate}")]
+    #[diagnostic(
+        code(sync::check::estimate_outside_interval),
+        help("widen the interval or correct the estimate: the controller's model must lie in the box the LMIs cover")
+    )]
+    EstimateOutside {
+        /// The estimate.
+        #[label("outside the interval")]
+        span: Span,
+        /// The interval.
+        #[label("interval")]
+        interval: Span,
+        /// The parameter.
+        name: String,
+        /// The estimate (SI).
+        estimate: f64,
+        /// Lower bound (SI).
+        lo: f64,
+        /// Upper bound (SI).
+        hi: f64,
+    },
+    /// The true value lies outside the uncertainty interval.
+    #[error("true value of `{name}` ({value}) lies outside [{lo}, {hi}]")]
+    #[diagnostic(
+        code(sync::check::true_value_outside_interval),
+        severity(Warning),
+        help("the simulated plant is not covered by the certificate; widen the interval to cover it")
+    )]
+    TrueValueOutside {
+        /// The true value.
+        #[label("outside the interval")]
+        span: Span,
+        /// The interval.
+        #[label("interval")]
+        interval: Span,
+        /// The parameter.
+        name: String,
+        /// The true value (SI).
+        value: f64,
+        /// Lower bound (SI).
+        lo: f64,
+        /// Upper bound (SI).
+        hi: f64,
+    },
+    /// A mass, length or inertia that is zero or negative.
+    #[error("expected a positive {what} for `{name}`, found {value}")]
+    #[diagnostic(
+        code(sync::check::non_positive),
+        help("masses, lengths and inertias of a physical arm are positive")
+    )]
+    NonPositive {
+        /// The value.
+        #[label("not positive")]
+        span: Span,
+        /// The quantity.
+        what: &'static str,
+        /// The parameter.
+        name: String,
+        /// The value (SI).
+        value: f64,
+    },
+    /// A joint's initial angle lies outside its declared limits.
+    #[error("initial angle of `{joint}` ({value} rad) lies outside its limits [{lo}, {hi}] rad")]
+    #[diagnostic(
+        code(sync::check::initial_outside_limits),
+        severity(Warning),
+        help("start the joint inside its limits, or widen them")
+    )]
+    InitialOutsideLimits {
+        /// The initial state.
+        #[label("outside the limits")]
+        span: Span,
+        /// The joint.
+        joint: String,
+        /// The angle.
+        value: f64,
+        /// Lower limit.
+        lo: f64,
+        /// Upper limit.
+        hi: f64,
+    },
+
+    // -------------------------------------------------------- controller --
+    /// gamma must be positive.
+    #[error("expected gamma > 0, found {value}")]
+    #[diagnostic(
+        code(sync::check::gamma_not_positive),
+        help("gamma is the disturbance attenuation bound of (10); write a positive number such as `gamma = 0.75`")
+    )]
+    GammaNotPositive {
+        /// The value.
+        #[label("not positive")]
+        span: Span,
+        /// The value.
+        value: f64,
+    },
+    /// A weight that must be symmetric positive definite is not.
+    #[error("expected `{name}` symmetric positive definite, found {found}")]
+    #[diagnostic(code(sync::check::not_positive_definite), help("{help}"))]
+    NotPositiveDefinite {
+        /// The value.
+        #[label("{found}")]
+        span: Span,
+        /// The weight.
+        name: String,
+        /// What is wrong.
+        found: String,
+        /// What to write.
+        help: String,
+    },
+    /// A setting that must be positive is not.
+    #[error("expected `{name}` > 0, found {value}")]
+    #[diagnostic(code(sync::check::setting_not_positive), help("{help}"))]
+    SettingNotPositive {
+        /// The value.
+        #[label("not positive")]
+        span: Span,
+        /// The setting.
+        name: &'static str,
+        /// The value.
+        value: f64,
+        /// What to write.
+        help: &'static str,
+    },
+
+    // ------------------------------------------------------------ graph --
+    /// An edge from a robot to itself.
+    #[error("self-loop on `{name}`")]
+    #[diagnostic(
+        code(sync::check::self_loop),
+        help("remove the edge: a robot's synchronising term compares it with its neighbours only")
+    )]
+    SelfLoop {
+        /// The edge.
+        #[label("edge from `{name}` to itself")]
+        span: Span,
+        /// The robot.
+        name: String,
+    },
+    /// The same undirected edge twice.
+    #[error("edge `{a} -- {b}` is given twice")]
+    #[diagnostic(code(sync::check::duplicate_edge), help("remove one of the two; edges are undirected"))]
+    DuplicateEdge {
+        /// The second occurrence.
+        #[label("given again here")]
+        span: Span,
+        /// The first occurrence.
+        #[label("first given here")]
+        first: Span,
+        /// One end.
+        a: String,
+        /// The other end.
+        b: String,
+    },
+    /// A robot with no neighbours.
+    #[error("robot `{name}` has no neighbours")]
+    #[diagnostic(
+        code(sync::check::isolated_robot),
+        help("connect it in the graph, e.g. `{name} -- {suggestion}`")
+    )]
+    IsolatedRobot {
+        /// The robot's declaration.
+        #[label("not in any edge")]
+        span: Span,
+        /// The robot.
+        name: String,
+        /// A robot to connect it to.
+        suggestion: String,
+    },
+    /// The graph has more than one connected component.
+    #[error("expected a connected graph, found {count} components: {components}")]
+    #[diagnostic(
+        code(sync::check::disconnected_graph),
+        help("synchronisation needs a connected graph: add an edge between the components")
+    )]
+    Disconnected {
+        /// The graph.
+        #[label("disconnected")]
+        span: Span,
+        /// Number of components.
+        count: usize,
+        /// The components, `{a, b} and {c}`.
+        components: String,
+    },
+    /// A generator with too few nodes.
+    #[error("expected at least {min} robots in `{kind}`, found {found}")]
+    #[diagnostic(code(sync::check::generator_size), help("list the robots: `{kind}(arm1, arm2, ...)`"))]
+    GeneratorSize {
+        /// The generator.
+        #[label("too few robots")]
+        span: Span,
+        /// The generator's name.
+        kind: String,
+        /// Minimum count.
+        min: usize,
+        /// Count found.
+        found: usize,
+    },
+
+    // ----------------------------------------------------------- models --
+    /// The inertia matrix is not symmetric.
+    #[error("inertia matrix of `{model}` is not symmetric: A[{i},{j}] differs from A[{j},{i}]")]
+    #[diagnostic(
+        code(sync::check::asymmetric_inertia),
+        help("the inertia matrix of eq. 1 is symmetric: make A[{i},{j}] and A[{j},{i}] the same expression")
+    )]
+    AsymmetricInertia {
+        /// A[i,j].
+        #[label("A[{i},{j}]")]
+        span: Span,
+        /// A[j,i].
+        #[label("A[{j},{i}]")]
+        other: Span,
+        /// The model.
+        model: String,
+        /// Row (1-based).
+        i: usize,
+        /// Column (1-based).
+        j: usize,
+    },
+    /// A definition that needs another one (`gravity = auto` without `potential`).
+    #[error("`{what} = auto` needs {needs}")]
+    #[diagnostic(code(sync::check::auto_needs), help("{help}"))]
+    AutoNeeds {
+        /// The `auto`.
+        #[label("cannot be derived")]
+        span: Span,
+        /// The definition.
+        what: &'static str,
+        /// What it needs.
+        needs: &'static str,
+        /// What to write.
+        help: &'static str,
+    },
+
+    // ------------------------------------------------------- simulation --
+    /// The step is larger than the duration.
+    #[error("expected a step no larger than the duration ({duration} s), found {step} s")]
+    #[diagnostic(
+        code(sync::check::step_too_large),
+        help("write a smaller step, e.g. `step = 1 ms`")
+    )]
+    StepTooLarge {
+        /// The step.
+        #[label("larger than the duration")]
+        span: Span,
+        /// The step (s).
+        step: f64,
+        /// The duration (s).
+        duration: f64,
+    },
+}
+
+impl CheckError {
+    /// True for warnings (which fail `check` only with `--deny-warnings`).
+    pub fn is_warning(&self) -> bool {
+        self.severity() == Some(miette::Severity::Warning)
+    }
+
+    /// The main span, for sorting.
+    pub fn span(&self) -> Span {
+        use CheckError::*;
+        match self {
+            UnknownName { span, .. }
+            | UnknownModel { span, .. }
+            | UnknownRobot { span, .. }
+            | UnknownParameter { span, .. }
+            | UnknownSetting { span, .. }
+            | UnknownFunction { span, .. }
+            | UnknownJoint { span, .. }
+            | UnknownWord { span, .. }
+            | UnknownGenerator { span, .. }
+            | Duplicate { span, .. }
+            | UnknownModule { span, .. }
+            | UnknownImport { span, .. }
+            | BadUsePath { span, .. }
+            | MissingFile { span, .. }
+            | ImportCycle { span, .. }
+            | ImportedScenario { span, .. }
+            | ScenarioCount { span, .. }
+            | UnitMismatch { span, .. }
+            | MissingUnit { span, .. }
+            | FunctionUnits { span, .. }
+            | BadPower { span, .. }
+            | NotConstant { span, .. }
+            | BadDerivative { span, .. }
+            | NotFinite { span, .. }
+            | Arity { span, .. }
+            | MisplacedFunction { span, .. }
+            | ShapeMismatch { span, .. }
+            | MatrixOperation { span, .. }
+            | JointCount { span, .. }
+            | MissingParameter { span, .. }
+            | MissingDefinition { span, .. }
+            | MissingItem { span, .. }
+            | NotSupported { span, .. }
+            | InvertedInterval { span, .. }
+            | DegenerateInterval { span, .. }
+            | EstimateOutside { span, .. }
+            | TrueValueOutside { span, .. }
+            | NonPositive { span, .. }
+            | InitialOutsideLimits { span, .. }
+            | GammaNotPositive { span, .. }
+            | NotPositiveDefinite { span, .. }
+            | SettingNotPositive { span, .. }
+            | SelfLoop { span, .. }
+            | DuplicateEdge { span, .. }
+            | IsolatedRobot { span, .. }
+            | Disconnected { span, .. }
+            | GeneratorSize { span, .. }
+            | AsymmetricInertia { span, .. }
+            | AutoNeeds { span, .. }
+            | StepTooLarge { span, .. } => *span,
+            OperandUnits { lhs, .. } => *lhs,
+        }
+    }
+}
+
+/// A "did you mean" help: the closest candidate within a small edit
+/// distance, else the list of candidates (or `fallback` when there are none).
+pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>, fallback: &str) -> String {
+    let candidates: Vec<&str> = candidates.into_iter().collect();
+    let best = candidates
+        .iter()
+        .map(|c| (strsim::damerau_levenshtein(name, c), *c))
+        .filter(|(d, c)| *d <= (name.len().max(c.len()) / 3).max(1))
+        .min();
+    if let Some((_, best)) = best {
+        return format!("did you mean `{best}`?");
+    }
+    match candidates.len() {
+        0 => fallback.to_owned(),
+        1..=8 => {
+            let list: Vec<String> = candidates.iter().map(|c| format!("`{c}`")).collect();
+            format!("expected one of {}", list.join(", "))
+        }
+        _ => fallback.to_owned(),
+    }
+}

@@ -1,0 +1,346 @@
+//! The checked intermediate representation: every name resolved, every
+//! quantity in SI units, every shape matching the model's joint count.
+//!
+//! This is the boundary type the later stages (symbolic models, polytope,
+//! LMIs, simulation) consume. Model expressions stay symbolic ([`Expr`]);
+//! everything a scenario states is a number or a matrix.
+
+use crate::check::units::Dim;
+use crate::span::Span;
+use nalgebra::DMatrix;
+use serde::Serialize;
+use std::sync::Arc;
+
+/// A checked scenario.
+#[derive(Clone, Debug, Serialize)]
+pub struct Scenario {
+    /// Its name.
+    pub name: String,
+    /// Where it was declared.
+    pub span: Span,
+    /// The models its robots instantiate, in order of first use.
+    pub models: Vec<Model>,
+    /// The robots in declaration order.
+    pub robots: Vec<Robot>,
+    /// The communication graph over robot indices.
+    pub graph: Graph,
+    /// The joint count shared by every robot.
+    pub joints: usize,
+    /// The reference trajectory x_r(t), one expression of `t` per joint (rad).
+    pub reference: Vec<Expr>,
+    /// The simulation settings.
+    pub simulation: Simulation,
+}
+
+/// A manipulator model (eq. 1), symbolic in its parameters and joints.
+#[derive(Clone, Debug, Serialize)]
+pub struct Model {
+    /// Its name.
+    pub name: String,
+    /// Where it was declared.
+    pub span: Span,
+    /// Joint names, in order.
+    pub joints: Vec<String>,
+    /// Parameters each robot gives a value, in declaration order.
+    pub params: Vec<ModelParam>,
+    /// The inertia matrix A(x), `joints × joints`, entries in kg m^2.
+    pub inertia: Vec<Vec<Expr>>,
+    /// Where each inertia entry was written (row-major like `inertia`).
+    pub inertia_spans: Vec<Vec<Span>>,
+    /// The Coriolis matrix B(x, x').
+    pub coriolis: Coriolis,
+    /// The gravity torque C(x).
+    pub gravity: Gravity,
+}
+
+/// A model parameter.
+#[derive(Clone, Debug, Serialize)]
+pub struct ModelParam {
+    /// Its name.
+    pub name: String,
+    /// Its dimension.
+    pub dim: Dim,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+/// How a model gives its Coriolis matrix.
+#[derive(Clone, Debug, Serialize)]
+pub enum Coriolis {
+    /// Written out; entries in kg m^2/s, with their spans.
+    Explicit {
+        /// The entries, row-major.
+        entries: Vec<Vec<Expr>>,
+        /// Where each entry was written.
+        spans: Vec<Vec<Span>>,
+    },
+    /// `coriolis = auto`: derived from the inertia by Christoffel symbols.
+    Auto(Span),
+}
+
+/// How a model gives its gravity vector.
+#[derive(Clone, Debug, Serialize)]
+pub enum Gravity {
+    /// Written out; entries in N m.
+    Explicit(Vec<Expr>),
+    /// Derived from the potential energy P(x) (J) as C_k = dP/dx_k.
+    FromPotential(Expr),
+    /// The model has no gravity (for example a horizontal arm).
+    None,
+}
+
+/// A checked robot.
+#[derive(Clone, Debug, Serialize)]
+pub struct Robot {
+    /// Its name.
+    pub name: String,
+    /// Where it was declared.
+    pub span: Span,
+    /// Index into [`Scenario::models`].
+    pub model: usize,
+    /// One entry per model parameter, in the model's order.
+    pub params: Vec<RobotParam>,
+    /// Joint limits in rad, one per joint (`None`: unlimited).
+    pub limits: Vec<Option<(f64, f64)>>,
+    /// Initial joint angles, rad.
+    pub x0: Vec<f64>,
+    /// Initial joint velocities, rad/s.
+    pub dx0: Vec<f64>,
+    /// The controller weights after per-robot overrides.
+    pub controller: Controller,
+    /// The external disturbance torque w_i(t), one expression per joint;
+    /// empty when none is given.
+    pub disturbance: Vec<Expr>,
+}
+
+/// One parameter's values for one robot, in SI units.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotParam {
+    /// The true value (the simulated plant).
+    pub value: f64,
+    /// The identified value (the controller); the true value when no `est`.
+    pub estimate: f64,
+    /// The uncertainty interval covered by the LMIs; `None` means known exactly.
+    pub interval: Option<(f64, f64)>,
+}
+
+/// Controller weights and LMI settings for one robot (Theorem 2).
+#[derive(Clone, Debug, Serialize)]
+pub struct Controller {
+    /// The disturbance attenuation gamma_i > 0.
+    pub gamma: f64,
+    /// Tracking gain K_i (eq. 2), symmetric positive definite.
+    pub k: DMatrix<f64>,
+    /// Error weight beta (eq. 3), symmetric positive definite.
+    pub beta: DMatrix<f64>,
+    /// Output weight H_{i,1} (eq. 7).
+    pub h1: DMatrix<f64>,
+    /// Output weight H_{i,2} (eq. 7).
+    pub h2: DMatrix<f64>,
+    /// Output weight J_i (eq. 7).
+    pub j: DMatrix<f64>,
+    /// The margin eps every LMI is held to.
+    pub margin: f64,
+    /// What the LMI solve optimises.
+    pub objective: Objective,
+    /// A fixed synchronising gain to verify instead of synthesising.
+    pub fixed_ks: Option<DMatrix<f64>>,
+    /// A fixed storage matrix H to verify instead of synthesising.
+    pub fixed_h: Option<DMatrix<f64>>,
+}
+
+/// The objective of the LMI solve (NOTES §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// Any feasible point.
+    Feasible,
+    /// The smallest gamma for which (18) and (20) hold.
+    MinGamma,
+    /// The largest synchronising gain (19) allows.
+    MaxSyncGain,
+}
+
+impl Objective {
+    /// The word used in `.sync` files.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Objective::Feasible => "feasible",
+            Objective::MinGamma => "min_gamma",
+            Objective::MaxSyncGain => "max_sync_gain",
+        }
+    }
+}
+
+/// The undirected communication graph.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Graph {
+    /// Edges `(a, b)` with `a < b`, sorted.
+    pub edges: Vec<(usize, usize)>,
+    /// Neighbours of each robot, sorted.
+    pub neighbours: Vec<Vec<usize>>,
+}
+
+impl Graph {
+    /// The degree |N_i| of robot `i`.
+    pub fn degree(&self, i: usize) -> usize {
+        self.neighbours.get(i).map_or(0, Vec::len)
+    }
+}
+
+/// Simulation settings.
+#[derive(Clone, Debug, Serialize)]
+pub struct Simulation {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Integration step (RK4) or output grid (Dormand–Prince), s.
+    pub step: f64,
+    /// The integrator.
+    pub method: Method,
+    /// Relative tolerance (Dormand–Prince).
+    pub rtol: f64,
+    /// Absolute tolerance (Dormand–Prince).
+    pub atol: f64,
+    /// Which pairs the metrics cover.
+    pub pairs: PairSet,
+}
+
+/// Integrators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Classical fixed-step Runge–Kutta of order 4.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) with dense output.
+    Dopri5,
+}
+
+/// Which robot pairs the synchronisation metrics cover.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PairSet {
+    /// Pairs joined by an edge.
+    Neighbours,
+    /// Every pair.
+    All,
+}
+
+/// A resolved expression in SI units, shared by reference.
+pub type Expr = Arc<ExprNode>;
+
+/// The nodes of a resolved expression.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum ExprNode {
+    /// A number.
+    Const(f64),
+    /// The model parameter with this index.
+    Param(usize),
+    /// The joint angle x_k.
+    Joint(usize),
+    /// The joint velocity x'_k.
+    JointRate(usize),
+    /// Time, s.
+    Time,
+    /// `-a`.
+    Neg(Expr),
+    /// `a + b`.
+    Add(Expr, Expr),
+    /// `a - b`.
+    Sub(Expr, Expr),
+    /// `a * b`.
+    Mul(Expr, Expr),
+    /// `a / b`.
+    Div(Expr, Expr),
+    /// `a ^ b`.
+    Pow(Expr, Expr),
+    /// A function of one argument.
+    Call(Func, Expr),
+    /// Zero-order-held Gaussian noise (disturbances only).
+    Noise {
+        /// Standard deviation, in the signal's unit (SI).
+        sigma: f64,
+        /// Hold time, s.
+        hold: f64,
+        /// Seed of the generator.
+        seed: u64,
+    },
+}
+
+/// Functions of one argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Func {
+    /// Sine.
+    Sin,
+    /// Cosine.
+    Cos,
+    /// Tangent.
+    Tan,
+    /// Square root.
+    Sqrt,
+    /// Exponential.
+    Exp,
+    /// Absolute value.
+    Abs,
+}
+
+impl Func {
+    /// The function's name in `.sync` files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Tan => "tan",
+            Func::Sqrt => "sqrt",
+            Func::Exp => "exp",
+            Func::Abs => "abs",
+        }
+    }
+
+    /// Applies the function to a number.
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Tan => x.tan(),
+            Func::Sqrt => x.sqrt(),
+            Func::Exp => x.exp(),
+            Func::Abs => x.abs(),
+        }
+    }
+}
+
+/// Values for evaluating an [`Expr`] numerically.
+#[derive(Clone, Copy, Debug)]
+pub struct Env<'a> {
+    /// Parameter values, indexed like the model's parameters.
+    pub params: &'a [f64],
+    /// Joint angles.
+    pub joints: &'a [f64],
+    /// Joint velocities.
+    pub rates: &'a [f64],
+    /// Time.
+    pub time: f64,
+}
+
+/// Evaluates an expression; noise evaluates to 0 (its mean), and a missing
+/// parameter or joint to NaN. Recursion depth is bounded by the parser's
+/// expression depth limit.
+pub fn eval(expr: &ExprNode, env: &Env<'_>) -> f64 {
+    let get = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+    match expr {
+        ExprNode::Const(c) => *c,
+        ExprNode::Param(i) => get(env.params, *i),
+        ExprNode::Joint(i) => get(env.joints, *i),
+        ExprNode::JointRate(i) => get(env.rates, *i),
+        ExprNode::Time => env.time,
+        ExprNode::Neg(a) => -eval(a, env),
+        ExprNode::Add(a, b) => eval(a, env) + eval(b, env),
+        ExprNode::Sub(a, b) => eval(a, env) - eval(b, env),
+        ExprNode::Mul(a, b) => eval(a, env) * eval(b, env),
+        ExprNode::Div(a, b) => eval(a, env) / eval(b, env),
+        ExprNode::Pow(a, b) => eval(a, env).powf(eval(b, env)),
+        ExprNode::Call(f, a) => f.apply(eval(a, env)),
+        ExprNode::Noise { .. } => 0.0,
+    }
+}

@@ -1,0 +1,1007 @@
+//! Checking a scenario: robots and their parameter values, intervals and
+//! initial states; the communication graph; controller weights; reference,
+//! disturbances and simulation settings.
+
+use super::error::{suggest, CheckError};
+use super::expr::{Checker, Scope, Typed};
+use super::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
+use super::units::Dim;
+use crate::span::Span;
+use crate::syntax::ast::{
+    Bounds, GraphItem, IntervalKind, ParamValue, RobotDecl, RobotItem, ScenarioDecl, ScenarioItem,
+    SettingsBlock,
+};
+use nalgebra::DMatrix;
+use std::collections::BTreeMap;
+
+/// The models a scenario can use: name → checked model (`None` when the
+/// model has errors, already reported) and where it was declared.
+pub(super) type ModelTable = BTreeMap<String, Option<ir::Model>>;
+
+const CONTROLLER_SETTINGS: &[&str] = &[
+    "gamma", "K", "beta", "H1", "H2", "J", "margin", "objective", "Ks", "H",
+];
+const SIMULATE_SETTINGS: &[&str] = &["duration", "step", "method", "rtol", "atol", "pairs"];
+const OBJECTIVES: &[&str] = &["feasible", "min_gamma", "max_sync_gain"];
+const METHODS: &[&str] = &["rk4", "dopri5"];
+const PAIR_SETS: &[&str] = &["neighbours", "all"];
+const GENERATORS: &[&str] = &["complete", "ring", "path", "star"];
+
+/// Default LMI margin eps (NOTES §4).
+pub const DEFAULT_MARGIN: f64 = 1e-6;
+
+/// Checks a scenario against the models in scope.
+pub(super) fn check_scenario(
+    decl: &ScenarioDecl,
+    models: &ModelTable,
+    errors: &mut Vec<CheckError>,
+) -> Option<ir::Scenario> {
+    let before = errors.len();
+    let mut robots_decl: Vec<&RobotDecl> = Vec::new();
+    let mut robot_spans: BTreeMap<&str, Span> = BTreeMap::new();
+    let mut controller_blocks: Vec<&SettingsBlock> = Vec::new();
+    let mut simulate_blocks: Vec<&SettingsBlock> = Vec::new();
+    let mut graph_items: Vec<(&GraphItem, Span)> = Vec::new();
+    let mut graph_span: Option<Span> = None;
+    let mut reference: Option<(&crate::syntax::ast::Expr, Span)> = None;
+    let mut disturbances: Vec<(&crate::syntax::ast::Ident, &crate::syntax::ast::Expr)> = Vec::new();
+
+    for item in &decl.items {
+        match item {
+            ScenarioItem::Robot(robot) => {
+                if let Some(first) = robot_spans.get(robot.name.name.as_str()) {
+                    errors.push(CheckError::Duplicate {
+                        span: robot.name.span,
+                        first: *first,
+                        what: "robot",
+                        name: robot.name.name.clone(),
+                    });
+                } else {
+                    robot_spans.insert(&robot.name.name, robot.name.span);
+                    robots_decl.push(robot);
+                }
+            }
+            ScenarioItem::Fleet(fleet) => errors.push(CheckError::NotSupported {
+                span: fleet.span,
+                what: "robot fleets",
+                help: "declare each robot with `robot name: Model { ... }`",
+            }),
+            ScenarioItem::Graph(graph) => {
+                graph_span = Some(graph_span.map_or(graph.span, |s| s.to(graph.span)));
+                graph_items.extend(graph.items.iter().map(|i| (i, graph.span)));
+            }
+            ScenarioItem::Controller(block) => controller_blocks.push(block),
+            ScenarioItem::Simulate(block) => simulate_blocks.push(block),
+            ScenarioItem::Reference { value, span } => {
+                if let Some((_, first)) = reference {
+                    errors.push(CheckError::Duplicate {
+                        span: *span,
+                        first,
+                        what: "item",
+                        name: "reference".to_owned(),
+                    });
+                } else {
+                    reference = Some((value, *span));
+                }
+            }
+            ScenarioItem::Disturbance { robot, value, .. } => disturbances.push((robot, value)),
+        }
+    }
+    for extra in controller_blocks.iter().skip(1) {
+        errors.push(CheckError::Duplicate {
+            span: extra.span,
+            first: controller_blocks[0].span,
+            what: "block",
+            name: "controller".to_owned(),
+        });
+    }
+    for extra in simulate_blocks.iter().skip(1) {
+        errors.push(CheckError::Duplicate {
+            span: extra.span,
+            first: simulate_blocks[0].span,
+            what: "block",
+            name: "simulate".to_owned(),
+        });
+    }
+
+    if robots_decl.len() < 2 {
+        errors.push(CheckError::MissingItem {
+            span: decl.name.span,
+            scenario: decl.name.name.clone(),
+            what: "network: it needs at least two robots",
+            help: "declare the robots with `robot name: Model { ... }`",
+        });
+    }
+
+    // Robots and their models.
+    let mut used_models: Vec<ir::Model> = Vec::new();
+    let mut robots: Vec<Option<(RobotParts, usize)>> = Vec::new();
+    let mut joints: Option<(usize, String)> = None;
+    for robot in &robots_decl {
+        let model = match models.get(&robot.model.name) {
+            Some(Some(model)) => Some(model),
+            Some(None) => None,
+            None => {
+                errors.push(CheckError::UnknownModel {
+                    span: robot.model.span,
+                    name: robot.model.name.clone(),
+                    help: suggest(
+                        &robot.model.name,
+                        models.keys().map(String::as_str),
+                        "import a model, e.g. `use std::planar2::Planar2`",
+                    ),
+                });
+                None
+            }
+        };
+        let Some(model) = model else {
+            robots.push(None);
+            continue;
+        };
+        let n = model.joints.len();
+        match &joints {
+            None => joints = Some((n, model.name.clone())),
+            Some((expected, _)) if *expected != n => errors.push(CheckError::JointCount {
+                span: robot.model.span,
+                name: robot.name.name.clone(),
+                model: model.name.clone(),
+                expected: *expected,
+                found: n,
+            }),
+            Some(_) => {}
+        }
+        let index = match used_models.iter().position(|m| m.name == model.name) {
+            Some(i) => i,
+            None => {
+                used_models.push(model.clone());
+                used_models.len() - 1
+            }
+        };
+        robots.push(check_robot(robot, model, errors).map(|parts| (parts, index)));
+    }
+    let n = joints.as_ref().map_or(0, |(n, _)| *n);
+
+    // Controller: global settings, then per-robot overrides.
+    let global = controller_blocks.first().map(|block| settings_map(block, "controller", CONTROLLER_SETTINGS, errors));
+    if global.is_none() {
+        errors.push(CheckError::MissingItem {
+            span: decl.name.span,
+            scenario: decl.name.name.clone(),
+            what: "controller",
+            help: "write `controller { gamma = 0.75  K = 6 I  beta = 40 I  H1 = 3 I  H2 = 3 I  J = 3 I }`",
+        });
+    }
+
+    // Graph.
+    let names: Vec<&str> = robots_decl.iter().map(|r| r.name.name.as_str()).collect();
+    let graph = check_graph(&graph_items, graph_span, &robots_decl, &names, decl, errors);
+
+    // Reference.
+    let time_scope = Scope {
+        time: true,
+        ..Scope::default()
+    };
+    let reference = match reference {
+        Some((value, _)) if n > 0 => {
+            let mut checker = Checker { errors };
+            checker
+                .value(value, &time_scope)
+                .and_then(|v| checker.expect_vector(v, n, Dim::NONE, "the reference"))
+                .map(|entries| entries.into_iter().map(|t| t.expr).collect::<Vec<Expr>>())
+        }
+        Some(_) => None,
+        None => {
+            errors.push(CheckError::MissingItem {
+                span: decl.name.span,
+                scenario: decl.name.name.clone(),
+                what: "reference",
+                help: "write the reference trajectory, one angle per joint: `reference = [40 deg * sin(2 * pi * t / 1 s), 0 deg]`",
+            });
+            None
+        }
+    };
+
+    // Disturbances.
+    let noise_scope = Scope {
+        time: true,
+        noise: true,
+        ..Scope::default()
+    };
+    let mut disturbance_of: BTreeMap<String, (Vec<Expr>, Span)> = BTreeMap::new();
+    for (robot, value) in disturbances {
+        if !robot_spans.contains_key(robot.name.as_str()) {
+            errors.push(CheckError::UnknownRobot {
+                span: robot.span,
+                name: robot.name.clone(),
+                help: suggest(&robot.name, names.iter().copied(), "declare the robot first"),
+            });
+            continue;
+        }
+        if let Some((_, first)) = disturbance_of.get(&robot.name) {
+            errors.push(CheckError::Duplicate {
+                span: robot.span,
+                first: *first,
+                what: "disturbance for robot",
+                name: robot.name.clone(),
+            });
+            continue;
+        }
+        if n == 0 {
+            continue;
+        }
+        let mut checker = Checker { errors };
+        if let Some(entries) = checker
+            .value(value, &noise_scope)
+            .and_then(|v| checker.expect_vector(v, n, Dim::TORQUE, "the disturbance torque"))
+        {
+            disturbance_of.insert(
+                robot.name.clone(),
+                (entries.into_iter().map(|t| t.expr).collect(), robot.span),
+            );
+        }
+    }
+
+    let simulation = match simulate_blocks.first() {
+        Some(block) => check_simulation(block, errors),
+        None => {
+            errors.push(CheckError::MissingItem {
+                span: decl.name.span,
+                scenario: decl.name.name.clone(),
+                what: "simulate block",
+                help: "write `simulate { duration = 4 s  step = 1 ms  method = rk4 }`",
+            });
+            None
+        }
+    };
+
+    // Controllers per robot.
+    let mut controllers = Vec::with_capacity(robots.len());
+    for (robot, parts) in robots_decl.iter().zip(&robots) {
+        let overrides: Vec<&SettingsBlock> = robot
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                RobotItem::Controller(b) => Some(b),
+                _ => None,
+            })
+            .collect();
+        let mut merged = global.clone().unwrap_or_default();
+        for block in overrides {
+            merged.extend(settings_map(block, "controller", CONTROLLER_SETTINGS, errors));
+        }
+        controllers.push(match (&global, parts) {
+            (Some(_), Some(_)) if n > 0 => check_controller(&merged, n, controller_blocks[0].span, errors),
+            _ => None,
+        });
+    }
+
+    if errors[before..].iter().any(|e| !e.is_warning()) {
+        return None;
+    }
+    let mut out_robots = Vec::with_capacity(robots.len());
+    for ((robot, parts), controller) in robots_decl.iter().zip(robots).zip(controllers) {
+        let (parts, model) = parts?;
+        out_robots.push(ir::Robot {
+            name: robot.name.name.clone(),
+            span: robot.name.span,
+            model,
+            params: parts.params,
+            limits: parts.limits,
+            x0: parts.x0,
+            dx0: parts.dx0,
+            controller: controller?,
+            disturbance: disturbance_of.remove(&robot.name.name).map(|(d, _)| d).unwrap_or_default(),
+        });
+    }
+    Some(ir::Scenario {
+        name: decl.name.name.clone(),
+        span: decl.name.span,
+        models: used_models,
+        robots: out_robots,
+        graph: graph?,
+        joints: n,
+        reference: reference?,
+        simulation: simulation?,
+    })
+}
+
+/// The checked parts of a robot that do not depend on the controller.
+struct RobotParts {
+    params: Vec<RobotParam>,
+    limits: Vec<Option<(f64, f64)>>,
+    x0: Vec<f64>,
+    dx0: Vec<f64>,
+}
+
+fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError>) -> Option<RobotParts> {
+    let before = errors.len();
+    let n = model.joints.len();
+    let constant = Scope::default();
+    let mut values: Vec<Option<RobotParam>> = vec![None; model.params.len()];
+    let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
+    let mut x0 = vec![0.0; n];
+    let mut dx0 = vec![0.0; n];
+    let mut x0_span = None;
+    let mut limits: Vec<Option<(f64, f64)>> = vec![None; n];
+
+    for item in &robot.items {
+        match item {
+            RobotItem::Value(value) => {
+                if let Some(first) = seen.get(value.name.name.as_str()) {
+                    errors.push(CheckError::Duplicate {
+                        span: value.name.span,
+                        first: *first,
+                        what: "value of",
+                        name: value.name.name.clone(),
+                    });
+                    continue;
+                }
+                seen.insert(&value.name.name, value.name.span);
+                match value.name.name.as_str() {
+                    "x0" | "dx0" => {
+                        let is_x0 = value.name.name == "x0";
+                        let dim = if is_x0 { Dim::NONE } else { Dim::RATE };
+                        let what = if is_x0 { "the initial angles" } else { "the initial velocities" };
+                        if value.estimate.is_some() || value.interval.is_some() {
+                            errors.push(CheckError::NotSupported {
+                                span: value.span,
+                                what: "estimates and intervals on initial states",
+                                help: "write the initial state alone: `x0 = [80 deg, 10 deg]`",
+                            });
+                            continue;
+                        }
+                        let mut checker = Checker { errors };
+                        let entries = checker
+                            .value(&value.value, &constant)
+                            .and_then(|v| checker.expect_vector(v, n, dim, what))
+                            .and_then(|entries| {
+                                entries
+                                    .iter()
+                                    .map(|t| checker.expect_constant(t, dim, what))
+                                    .collect::<Option<Vec<f64>>>()
+                            });
+                        if let Some(entries) = entries {
+                            if is_x0 {
+                                x0 = entries;
+                                x0_span = Some(value.value.span);
+                            } else {
+                                dx0 = entries;
+                            }
+                        }
+                    }
+                    name => match model.params.iter().position(|p| p.name == name) {
+                        Some(index) => {
+                            values[index] = check_param_value(value, &model.params[index], errors);
+                        }
+                        None => {
+                            let mut candidates: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+                            candidates.extend(["x0", "dx0"]);
+                            errors.push(CheckError::UnknownParameter {
+                                span: value.name.span,
+                                name: name.to_owned(),
+                                model: model.name.clone(),
+                                help: suggest(name, candidates, "see the model's `param` declarations"),
+                            });
+                        }
+                    },
+                }
+            }
+            RobotItem::Limit(limit) => {
+                let Some(k) = model.joints.iter().position(|j| *j == limit.joint.name) else {
+                    errors.push(CheckError::UnknownJoint {
+                        span: limit.joint.span,
+                        name: limit.joint.name.clone(),
+                        model: model.name.clone(),
+                        help: suggest(&limit.joint.name, model.joints.iter().map(String::as_str), "see the model's `joints`"),
+                    });
+                    continue;
+                };
+                if let Some((lo, hi)) = check_bounds(&limit.bounds, Dim::NONE, "a joint limit", errors) {
+                    limits[k] = Some((lo, hi));
+                }
+            }
+            RobotItem::Controller(_) => {}
+        }
+    }
+
+    for (param, value) in model.params.iter().zip(&values) {
+        if value.is_none() && !seen.contains_key(param.name.as_str()) {
+            let unit = if param.dim.is_none() { String::new() } else { format!(" {}", param.dim.suggested_unit()) };
+            errors.push(CheckError::MissingParameter {
+                span: robot.name.span,
+                robot: robot.name.name.clone(),
+                model: model.name.clone(),
+                name: param.name.clone(),
+                help: format!("write `{} = <value>{unit}` in the robot's block", param.name),
+            });
+        }
+    }
+    if let Some(span) = x0_span {
+        for (k, limit) in limits.iter().enumerate() {
+            if let Some((lo, hi)) = limit {
+                if x0[k] < *lo || x0[k] > *hi {
+                    errors.push(CheckError::InitialOutsideLimits {
+                        span,
+                        joint: model.joints[k].clone(),
+                        value: x0[k],
+                        lo: *lo,
+                        hi: *hi,
+                    });
+                }
+            }
+        }
+    }
+    if errors[before..].iter().any(|e| !e.is_warning()) {
+        return None;
+    }
+    Some(RobotParts {
+        params: values.into_iter().collect::<Option<Vec<_>>>()?,
+        limits,
+        x0,
+        dx0,
+    })
+}
+
+/// `name = value est estimate in interval`.
+fn check_param_value(value: &ParamValue, param: &ir::ModelParam, errors: &mut Vec<CheckError>) -> Option<RobotParam> {
+    let constant = Scope::default();
+    let what = format!("`{}`", param.name);
+    let quantity = |errors: &mut Vec<CheckError>, e: &crate::syntax::ast::Expr| -> Option<(f64, Span)> {
+        let mut checker = Checker { errors };
+        let v = checker.value(e, &constant)?;
+        let t = checker.expect_scalar(v, &what)?;
+        Some((checker.expect_constant(&t, param.dim, &what)?, e.span))
+    };
+    let truth = quantity(errors, &value.value);
+    let estimate = match &value.estimate {
+        Some(e) => quantity(errors, e),
+        None => truth,
+    };
+    let (truth, truth_span) = truth?;
+    let (estimate, estimate_span) = estimate?;
+    let interval = match &value.interval {
+        None => None,
+        Some(interval) => {
+            let bounds = match &interval.kind {
+                IntervalKind::Bounds(bounds) => check_bounds(bounds, param.dim, &what, errors)?,
+                IntervalKind::PlusMinus { delta, percent } => {
+                    let mut checker = Checker { errors };
+                    let v = checker.value(delta, &constant)?;
+                    let t = checker.expect_scalar(v, "the half-width")?;
+                    let d = if *percent {
+                        estimate.abs() * checker.expect_constant(&t, Dim::NONE, "a percentage")? / 100.0
+                    } else {
+                        checker.expect_constant(&t, param.dim, &what)?
+                    };
+                    if d < 0.0 {
+                        errors.push(CheckError::InvertedInterval {
+                            span: interval.span,
+                            lo: estimate - d,
+                            hi: estimate + d,
+                        });
+                        return None;
+                    }
+                    (estimate - d, estimate + d)
+                }
+            };
+            let (lo, hi) = bounds;
+            if lo == hi {
+                errors.push(CheckError::DegenerateInterval { span: interval.span, lo, hi });
+            }
+            if estimate < lo || estimate > hi {
+                errors.push(CheckError::EstimateOutside {
+                    span: estimate_span,
+                    interval: interval.span,
+                    name: param.name.clone(),
+                    estimate,
+                    lo,
+                    hi,
+                });
+            }
+            if truth < lo || truth > hi {
+                errors.push(CheckError::TrueValueOutside {
+                    span: truth_span,
+                    interval: interval.span,
+                    name: param.name.clone(),
+                    value: truth,
+                    lo,
+                    hi,
+                });
+            }
+            Some((lo, hi))
+        }
+    };
+    let positive_kind = match param.dim {
+        Dim::MASS => Some("mass"),
+        Dim::LENGTH => Some("length"),
+        Dim::INERTIA => Some("inertia"),
+        _ => None,
+    };
+    if let Some(kind) = positive_kind {
+        let mut checks = vec![(truth, truth_span), (estimate, estimate_span)];
+        if let (Some((lo, _)), Some(i)) = (interval, &value.interval) {
+            checks.push((lo, i.span));
+        }
+        let mut reported = false;
+        for (v, span) in checks {
+            if v <= 0.0 && !reported {
+                errors.push(CheckError::NonPositive {
+                    span,
+                    what: kind,
+                    name: param.name.clone(),
+                    value: v,
+                });
+                reported = true;
+            }
+        }
+        if reported {
+            return None;
+        }
+    }
+    Some(RobotParam {
+        value: truth,
+        estimate,
+        interval,
+    })
+}
+
+/// `[lo, hi] unit?` as SI values, checked for order.
+fn check_bounds(bounds: &Bounds, dim: Dim, what: &str, errors: &mut Vec<CheckError>) -> Option<(f64, f64)> {
+    let constant = Scope::default();
+    let mut checker = Checker { errors };
+    let (unit_dim, scale) = match &bounds.unit {
+        Some(u) => checker.unit(u)?,
+        None => (Dim::NONE, 1.0),
+    };
+    let bound = |checker: &mut Checker<'_>, e: &crate::syntax::ast::Expr| -> Option<f64> {
+        let v = checker.value(e, &constant)?;
+        let mut t: Typed = checker.expect_scalar(v, what)?;
+        if bounds.unit.is_some() {
+            t.dim = t.dim.mul(unit_dim)?;
+            t.bare = false;
+        }
+        Some(checker.expect_constant(&t, dim, what)? * scale)
+    };
+    let lo = bound(&mut checker, &bounds.lo);
+    let hi = bound(&mut checker, &bounds.hi);
+    let (lo, hi) = (lo?, hi?);
+    if lo > hi {
+        errors.push(CheckError::InvertedInterval {
+            span: bounds.span,
+            lo,
+            hi,
+        });
+        return None;
+    }
+    Some((lo, hi))
+}
+
+/// The settings of a block by name, unknown names and duplicates reported.
+fn settings_map<'a>(
+    block: &'a SettingsBlock,
+    name: &'static str,
+    known: &[&str],
+    errors: &mut Vec<CheckError>,
+) -> BTreeMap<String, &'a crate::syntax::ast::Setting> {
+    let mut map: BTreeMap<String, &crate::syntax::ast::Setting> = BTreeMap::new();
+    for setting in &block.settings {
+        let key = setting.key.name.as_str();
+        if !known.contains(&key) {
+            errors.push(CheckError::UnknownSetting {
+                span: setting.key.span,
+                name: key.to_owned(),
+                block: name,
+                help: suggest(key, known.iter().copied(), "see docs/language.md"),
+            });
+            continue;
+        }
+        if let Some(first) = map.get(key) {
+            errors.push(CheckError::Duplicate {
+                span: setting.key.span,
+                first: first.key.span,
+                what: "setting",
+                name: key.to_owned(),
+            });
+            continue;
+        }
+        map.insert(key.to_owned(), setting);
+    }
+    map
+}
+
+fn check_controller(
+    settings: &BTreeMap<String, &crate::syntax::ast::Setting>,
+    n: usize,
+    block_span: Span,
+    errors: &mut Vec<CheckError>,
+) -> Option<Controller> {
+    let before = errors.len();
+    let constant = Scope::default();
+    let matrix = |errors: &mut Vec<CheckError>, key: &'static str, required: bool| -> Option<Option<DMatrix<f64>>> {
+        let Some(setting) = settings.get(key) else {
+            if required {
+                errors.push(CheckError::MissingItem {
+                    span: block_span,
+                    scenario: "controller".to_owned(),
+                    what: match key {
+                        "K" => "setting `K`",
+                        "beta" => "setting `beta`",
+                        "H1" => "setting `H1`",
+                        "H2" => "setting `H2`",
+                        _ => "setting `J`",
+                    },
+                    help: "write the weight as a matrix, e.g. `K = 6 I`",
+                });
+                return None;
+            }
+            return Some(None);
+        };
+        let mut checker = Checker { errors };
+        let v = checker.value(&setting.value, &constant)?;
+        let rows = checker.expect_matrix(v, n, Dim::NONE, &format!("`{key}`"))?;
+        let mut m = DMatrix::zeros(n, n);
+        for (i, row) in rows.iter().enumerate() {
+            for (j, cell) in row.iter().enumerate() {
+                m[(i, j)] = checker.expect_constant(cell, Dim::NONE, key)?;
+            }
+        }
+        Some(Some(m))
+    };
+    let k = matrix(errors, "K", true);
+    let beta = matrix(errors, "beta", true);
+    let h1 = matrix(errors, "H1", true);
+    let h2 = matrix(errors, "H2", true);
+    let j = matrix(errors, "J", true);
+    let fixed_ks = matrix(errors, "Ks", false);
+    let fixed_h = matrix(errors, "H", false);
+    for (key, value) in [("K", &k), ("beta", &beta)] {
+        if let (Some(Some(m)), Some(setting)) = (value, settings.get(key)) {
+            if let Some(found) = not_spd(m) {
+                errors.push(CheckError::NotPositiveDefinite {
+                    span: setting.value.span,
+                    name: key.to_owned(),
+                    found,
+                    help: format!("write a symmetric matrix with positive eigenvalues, e.g. `{key} = 6 I`"),
+                });
+            }
+        }
+    }
+    if let (Some(Some(m)), Some(setting)) = (&fixed_h, settings.get("H")) {
+        if let Some(found) = not_spd(m) {
+            errors.push(CheckError::NotPositiveDefinite {
+                span: setting.value.span,
+                name: "H".to_owned(),
+                found,
+                help: "the storage matrix H of (17) is symmetric positive definite; fix the value or remove it to synthesise H".to_owned(),
+            });
+        }
+    }
+    let scalar = |errors: &mut Vec<CheckError>, key: &str, default: Option<f64>| -> Option<(f64, Span)> {
+        let Some(setting) = settings.get(key) else {
+            if default.is_none() {
+                errors.push(CheckError::MissingItem {
+                    span: block_span,
+                    scenario: "controller".to_owned(),
+                    what: "setting `gamma`",
+                    help: "write the attenuation bound, e.g. `gamma = 0.75`",
+                });
+            }
+            return default.map(|d| (d, block_span));
+        };
+        let mut checker = Checker { errors };
+        let v = checker.value(&setting.value, &constant)?;
+        let t = checker.expect_scalar(v, key)?;
+        Some((checker.expect_constant(&t, Dim::NONE, key)?, setting.value.span))
+    };
+    let gamma = scalar(errors, "gamma", None);
+    if let Some((g, span)) = gamma {
+        if g <= 0.0 {
+            errors.push(CheckError::GammaNotPositive { span, value: g });
+        }
+    }
+    let margin = scalar(errors, "margin", Some(DEFAULT_MARGIN));
+    if let Some((m, span)) = margin {
+        if m < 0.0 {
+            errors.push(CheckError::SettingNotPositive {
+                span,
+                name: "margin",
+                value: m,
+                help: "write a small positive margin such as `margin = 1e-6`",
+            });
+        }
+    }
+    let objective = match settings.get("objective") {
+        None => Some(Objective::Feasible),
+        Some(setting) => word(setting, "objective", OBJECTIVES, errors).map(|w| match w.as_str() {
+            "min_gamma" => Objective::MinGamma,
+            "max_sync_gain" => Objective::MaxSyncGain,
+            _ => Objective::Feasible,
+        }),
+    };
+    if errors[before..].iter().any(|e| !e.is_warning()) {
+        return None;
+    }
+    Some(Controller {
+        gamma: gamma?.0,
+        k: k??,
+        beta: beta??,
+        h1: h1??,
+        h2: h2??,
+        j: j??,
+        margin: margin?.0,
+        objective: objective?,
+        fixed_ks: fixed_ks?,
+        fixed_h: fixed_h?,
+    })
+}
+
+/// Why `m` is not symmetric positive definite, or `None` if it is.
+fn not_spd(m: &DMatrix<f64>) -> Option<String> {
+    let asym = (m - m.transpose()).abs().max();
+    if asym > 1e-12 * m.abs().max().max(1.0) {
+        return Some("a matrix that is not symmetric".to_owned());
+    }
+    let eig = m.clone().symmetric_eigen();
+    let min = eig.eigenvalues.min();
+    (min <= 0.0).then(|| format!("smallest eigenvalue {min:.6}"))
+}
+
+/// A setting whose value must be one of `allowed`.
+fn word(
+    setting: &crate::syntax::ast::Setting,
+    name: &'static str,
+    allowed: &[&str],
+    errors: &mut Vec<CheckError>,
+) -> Option<String> {
+    if let crate::syntax::ast::ExprKind::Name(found) = &setting.value.kind {
+        if allowed.contains(&found.as_str()) {
+            return Some(found.clone());
+        }
+        errors.push(CheckError::UnknownWord {
+            span: setting.value.span,
+            setting: name,
+            expected: allowed.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", "),
+            found: found.clone(),
+            help: suggest(found, allowed.iter().copied(), "see docs/language.md"),
+        });
+        return None;
+    }
+    errors.push(CheckError::UnknownWord {
+        span: setting.value.span,
+        setting: name,
+        expected: allowed.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", "),
+        found: "an expression".to_owned(),
+        help: format!("write one of the words, e.g. `{name} = {}`", allowed[0]),
+    });
+    None
+}
+
+fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Option<Simulation> {
+    let before = errors.len();
+    let settings = settings_map(block, "simulate", SIMULATE_SETTINGS, errors);
+    let constant = Scope::default();
+    let quantity = |errors: &mut Vec<CheckError>, key: &'static str, dim: Dim, default: Option<f64>| -> Option<(f64, Span)> {
+        let Some(setting) = settings.get(key) else {
+            if default.is_none() {
+                errors.push(CheckError::MissingItem {
+                    span: block.span,
+                    scenario: "simulate".to_owned(),
+                    what: "setting `duration`",
+                    help: "write how long to simulate, e.g. `duration = 4 s`",
+                });
+            }
+            return default.map(|d| (d, block.span));
+        };
+        let mut checker = Checker { errors };
+        let v = checker.value(&setting.value, &constant)?;
+        let t = checker.expect_scalar(v, key)?;
+        let value = checker.expect_constant(&t, dim, key)?;
+        if value <= 0.0 {
+            checker.errors.push(CheckError::SettingNotPositive {
+                span: setting.value.span,
+                name: key,
+                value,
+                help: match key {
+                    "duration" => "write a positive duration such as `duration = 4 s`",
+                    "step" => "write a positive step such as `step = 1 ms`",
+                    _ => "write a positive tolerance such as `1e-6`",
+                },
+            });
+            return None;
+        }
+        Some((value, setting.value.span))
+    };
+    let duration = quantity(errors, "duration", Dim::TIME, None);
+    let step = quantity(errors, "step", Dim::TIME, Some(1e-3));
+    let rtol = quantity(errors, "rtol", Dim::NONE, Some(1e-6));
+    let atol = quantity(errors, "atol", Dim::NONE, Some(1e-9));
+    if let (Some((d, _)), Some((s, span))) = (duration, step) {
+        if s > d {
+            errors.push(CheckError::StepTooLarge {
+                span,
+                step: s,
+                duration: d,
+            });
+        }
+    }
+    let method = match settings.get("method") {
+        None => Some(Method::Rk4),
+        Some(s) => word(s, "method", METHODS, errors).map(|w| if w == "dopri5" { Method::Dopri5 } else { Method::Rk4 }),
+    };
+    let pairs = match settings.get("pairs") {
+        None => Some(PairSet::Neighbours),
+        Some(s) => word(s, "pairs", PAIR_SETS, errors).map(|w| if w == "all" { PairSet::All } else { PairSet::Neighbours }),
+    };
+    if errors[before..].iter().any(|e| !e.is_warning()) {
+        return None;
+    }
+    Some(Simulation {
+        duration: duration?.0,
+        step: step?.0,
+        method: method?,
+        rtol: rtol?.0,
+        atol: atol?.0,
+        pairs: pairs?,
+    })
+}
+
+fn check_graph(
+    items: &[(&GraphItem, Span)],
+    graph_span: Option<Span>,
+    robots: &[&RobotDecl],
+    names: &[&str],
+    decl: &ScenarioDecl,
+    errors: &mut Vec<CheckError>,
+) -> Option<ir::Graph> {
+    let before = errors.len();
+    let Some(graph_span) = graph_span else {
+        if robots.len() >= 2 {
+            errors.push(CheckError::MissingItem {
+                span: decl.name.span,
+                scenario: decl.name.name.clone(),
+                what: "communication graph",
+                help: "write the graph, e.g. `graph complete(arm1, arm2, arm3)` or `graph { arm1 -- arm2 }`",
+            });
+        }
+        return None;
+    };
+    let index_of = |ident: &crate::syntax::ast::Ident, errors: &mut Vec<CheckError>| -> Option<usize> {
+        let found = names.iter().position(|n| *n == ident.name);
+        if found.is_none() {
+            errors.push(CheckError::UnknownRobot {
+                span: ident.span,
+                name: ident.name.clone(),
+                help: suggest(&ident.name, names.iter().copied(), "declare the robot first"),
+            });
+        }
+        found
+    };
+    let mut edges: BTreeMap<(usize, usize), Span> = BTreeMap::new();
+    let mut add = |a: usize, b: usize, span: Span, errors: &mut Vec<CheckError>| {
+        if a == b {
+            errors.push(CheckError::SelfLoop {
+                span,
+                name: names[a].to_owned(),
+            });
+            return;
+        }
+        let key = (a.min(b), a.max(b));
+        if let Some(first) = edges.get(&key) {
+            errors.push(CheckError::DuplicateEdge {
+                span,
+                first: *first,
+                a: names[key.0].to_owned(),
+                b: names[key.1].to_owned(),
+            });
+        } else {
+            edges.insert(key, span);
+        }
+    };
+    for (item, _) in items {
+        match item {
+            GraphItem::Chain { nodes, .. } => {
+                let indices: Vec<Option<usize>> = nodes.iter().map(|n| index_of(n, errors)).collect();
+                for (k, pair) in indices.windows(2).enumerate() {
+                    if let [Some(a), Some(b)] = pair {
+                        let span = nodes[k].span.to(nodes[k + 1].span);
+                        add(*a, *b, span, errors);
+                    }
+                }
+            }
+            GraphItem::Generator { kind, nodes, span } => {
+                if !GENERATORS.contains(&kind.name.as_str()) {
+                    errors.push(CheckError::UnknownGenerator {
+                        span: kind.span,
+                        name: kind.name.clone(),
+                        help: suggest(&kind.name, GENERATORS.iter().copied(), "write `complete`, `ring`, `path` or `star`"),
+                    });
+                    continue;
+                }
+                let min = if kind.name == "ring" { 3 } else { 2 };
+                if nodes.len() < min {
+                    errors.push(CheckError::GeneratorSize {
+                        span: *span,
+                        kind: kind.name.clone(),
+                        min,
+                        found: nodes.len(),
+                    });
+                    continue;
+                }
+                let indices: Option<Vec<usize>> = nodes.iter().map(|n| index_of(n, errors)).collect::<Vec<_>>().into_iter().collect();
+                let Some(indices) = indices else { continue };
+                let m = indices.len();
+                let pairs: Vec<(usize, usize)> = match kind.name.as_str() {
+                    "complete" => (0..m).flat_map(|a| (a + 1..m).map(move |b| (a, b))).collect(),
+                    "ring" => (0..m).map(|a| (a, (a + 1) % m)).collect(),
+                    "path" => (0..m - 1).map(|a| (a, a + 1)).collect(),
+                    _ => (1..m).map(|b| (0, b)).collect(),
+                };
+                for (a, b) in pairs {
+                    add(indices[a], indices[b], *span, errors);
+                }
+            }
+        }
+    }
+    if errors.len() > before {
+        return None;
+    }
+    let n = names.len();
+    let mut neighbours = vec![Vec::new(); n];
+    for &(a, b) in edges.keys() {
+        neighbours[a].push(b);
+        neighbours[b].push(a);
+    }
+    for list in &mut neighbours {
+        list.sort_unstable();
+    }
+    for (i, list) in neighbours.iter().enumerate() {
+        if list.is_empty() {
+            let suggestion = names.iter().enumerate().find(|(j, _)| *j != i).map_or("arm2", |(_, n)| *n);
+            errors.push(CheckError::IsolatedRobot {
+                span: robots[i].name.span,
+                name: names[i].to_owned(),
+                suggestion: suggestion.to_owned(),
+            });
+        }
+    }
+    if errors.len() > before {
+        return None;
+    }
+    // Connected components, by a union of neighbour lists.
+    let mut component = vec![usize::MAX; n];
+    let mut count = 0;
+    for start in 0..n {
+        if component[start] != usize::MAX {
+            continue;
+        }
+        let mut stack = vec![start];
+        component[start] = count;
+        while let Some(v) = stack.pop() {
+            for &w in &neighbours[v] {
+                if component[w] == usize::MAX {
+                    component[w] = count;
+                    stack.push(w);
+                }
+            }
+        }
+        count += 1;
+    }
+    if count > 1 {
+        let groups: Vec<String> = (0..count)
+            .map(|c| {
+                let members: Vec<&str> = (0..n).filter(|&v| component[v] == c).map(|v| names[v]).collect();
+                format!("{{{}}}", members.join(", "))
+            })
+            .collect();
+        errors.push(CheckError::Disconnected {
+            span: graph_span,
+            count,
+            components: groups.join(" and "),
+        });
+        return None;
+    }
+    Some(ir::Graph {
+        edges: edges.into_keys().collect(),
+        neighbours,
+    })
+}

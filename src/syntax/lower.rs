@@ -1,0 +1,563 @@
+//! Lowering: the one module that walks pest pairs, turning them into the
+//! spanned AST. It never unwraps: a pair of an unexpected shape becomes
+//! [`SyntaxError::Internal`], which says syncc has a bug, instead of a panic.
+
+use super::ast::*;
+use super::{Rule, SyntaxError, MAX_NESTING};
+use crate::span::{SourceId, Span};
+use pest::iterators::{Pair, Pairs};
+use pest::pratt_parser::{Assoc, Op, PrattParser};
+use std::sync::OnceLock;
+
+type Result<T> = std::result::Result<T, SyntaxError>;
+
+/// Deepest expression tree accepted; keeps every recursive walk bounded.
+const MAX_EXPR_DEPTH: usize = 8 * MAX_NESTING;
+
+/// Lowers the pairs of a whole file.
+pub(super) fn file(source: SourceId, mut pairs: Pairs<'_, Rule>) -> Result<File> {
+    let lower = Lower { source };
+    let top = pairs.next().ok_or_else(|| lower.internal_at(0, "empty parse"))?;
+    let mut items = Vec::new();
+    for pair in top.into_inner() {
+        match pair.as_rule() {
+            Rule::use_decl => items.push(Item::Use(lower.use_decl(pair)?)),
+            Rule::model_decl => items.push(Item::Model(lower.model(pair)?)),
+            Rule::scenario_decl => items.push(Item::Scenario(lower.scenario(pair)?)),
+            Rule::EOI => {}
+            _ => return Err(lower.unexpected(&pair)),
+        }
+    }
+    Ok(File { source, items })
+}
+
+/// The children of one pair, taken in order with their expected rules.
+struct Children<'i> {
+    pairs: Pairs<'i, Rule>,
+    parent: Span,
+}
+
+impl<'i> Children<'i> {
+    /// The next child, which must be `rule`.
+    fn expect(&mut self, rule: Rule) -> Result<Pair<'i, Rule>> {
+        match self.pairs.next() {
+            Some(pair) if pair.as_rule() == rule => Ok(pair),
+            Some(pair) => Err(SyntaxError::Internal {
+                span: self.parent,
+                detail: format!("expected {rule:?}, found {:?}", pair.as_rule()),
+            }),
+            None => Err(SyntaxError::Internal {
+                span: self.parent,
+                detail: format!("expected {rule:?}, found nothing"),
+            }),
+        }
+    }
+
+    /// The next child if it is `rule`.
+    fn optional(&mut self, rule: Rule) -> Option<Pair<'i, Rule>> {
+        if self.pairs.peek().is_some_and(|p| p.as_rule() == rule) {
+            self.pairs.next()
+        } else {
+            None
+        }
+    }
+
+    /// The remaining children.
+    fn rest(self) -> Pairs<'i, Rule> {
+        self.pairs
+    }
+}
+
+struct Lower {
+    source: SourceId,
+}
+
+impl Lower {
+    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let s = pair.as_span();
+        Span::new(self.source, s.start(), s.end())
+    }
+
+    fn children<'i>(&self, pair: Pair<'i, Rule>) -> Children<'i> {
+        let parent = self.span(&pair);
+        Children {
+            pairs: pair.into_inner(),
+            parent,
+        }
+    }
+
+    fn internal_at(&self, offset: usize, detail: &str) -> SyntaxError {
+        SyntaxError::Internal {
+            span: Span::new(self.source, offset, offset),
+            detail: detail.to_owned(),
+        }
+    }
+
+    fn unexpected(&self, pair: &Pair<'_, Rule>) -> SyntaxError {
+        SyntaxError::Internal {
+            span: self.span(pair),
+            detail: format!("unexpected {:?}", pair.as_rule()),
+        }
+    }
+
+    fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
+        Ident {
+            name: pair.as_str().to_owned(),
+            span: self.span(&pair),
+        }
+    }
+
+    fn expect_ident(&self, children: &mut Children<'_>) -> Result<Ident> {
+        Ok(self.ident(children.expect(Rule::ident)?))
+    }
+
+    // ------------------------------------------------------------ items --
+
+    fn use_decl(&self, pair: Pair<'_, Rule>) -> Result<UseDecl> {
+        let span = self.span(&pair);
+        let mut children = self.children(pair);
+        let target = match children.pairs.next() {
+            Some(p) if p.as_rule() == Rule::use_path => UseTarget::Std {
+                segments: p.into_inner().map(|s| self.ident(s)).collect(),
+            },
+            Some(p) if p.as_rule() == Rule::string => {
+                let string_span = self.span(&p);
+                let mut inner = self.children(p);
+                let text = inner.expect(Rule::string_inner)?;
+                UseTarget::File {
+                    path: text.as_str().to_owned(),
+                    span: string_span,
+                }
+            }
+            Some(p) => return Err(self.unexpected(&p)),
+            None => return Err(self.internal_at(span.start as usize, "empty use")),
+        };
+        Ok(UseDecl { target, span })
+    }
+
+    fn model(&self, pair: Pair<'_, Rule>) -> Result<ModelDecl> {
+        let span = self.span(&pair);
+        let mut children = self.children(pair);
+        let name = self.expect_ident(&mut children)?;
+        let mut items = Vec::new();
+        for item in children.rest() {
+            items.push(self.model_item(item)?);
+        }
+        Ok(ModelDecl { name, items, span })
+    }
+
+    fn model_item(&self, pair: Pair<'_, Rule>) -> Result<ModelItem> {
+        let span = self.span(&pair);
+        let rule = pair.as_rule();
+        let mut children = self.children(pair);
+        Ok(match rule {
+            Rule::joints_decl => ModelItem::Joints {
+                names: children.rest().map(|p| self.ident(p)).collect(),
+                span,
+            },
+            Rule::param_decl => {
+                let name = self.expect_ident(&mut children)?;
+                let unit = match children.optional(Rule::unit) {
+                    Some(u) => Some(self.unit(u)?),
+                    None => None,
+                };
+                ModelItem::Param { name, unit, span }
+            }
+            Rule::const_decl | Rule::let_decl => {
+                let name = self.expect_ident(&mut children)?;
+                let value = self.expr(children.expect(Rule::expr)?)?;
+                if rule == Rule::const_decl {
+                    ModelItem::Const { name, value, span }
+                } else {
+                    ModelItem::Let { name, value, span }
+                }
+            }
+            Rule::definition => {
+                let kind_pair = children.expect(Rule::definition_kind)?;
+                let kind_span = self.span(&kind_pair);
+                let kind = match kind_pair.as_str() {
+                    "inertia" => DefinitionKind::Inertia,
+                    "coriolis" => DefinitionKind::Coriolis,
+                    "gravity" => DefinitionKind::Gravity,
+                    "potential" => DefinitionKind::Potential,
+                    _ => return Err(self.unexpected(&kind_pair)),
+                };
+                let value = match children.pairs.next() {
+                    Some(p) if p.as_rule() == Rule::auto => DefinitionValue::Auto(self.span(&p)),
+                    Some(p) if p.as_rule() == Rule::expr => DefinitionValue::Expr(self.expr(p)?),
+                    Some(p) => return Err(self.unexpected(&p)),
+                    None => return Err(self.internal_at(span.start as usize, "empty definition")),
+                };
+                ModelItem::Definition {
+                    kind,
+                    kind_span,
+                    value,
+                    span,
+                }
+            }
+            _ => return Err(SyntaxError::Internal {
+                span,
+                detail: format!("unexpected model item {rule:?}"),
+            }),
+        })
+    }
+
+    fn scenario(&self, pair: Pair<'_, Rule>) -> Result<ScenarioDecl> {
+        let span = self.span(&pair);
+        let mut children = self.children(pair);
+        let name = self.expect_ident(&mut children)?;
+        let mut items = Vec::new();
+        for item in children.rest() {
+            items.push(self.scenario_item(item)?);
+        }
+        Ok(ScenarioDecl { name, items, span })
+    }
+
+    fn scenario_item(&self, pair: Pair<'_, Rule>) -> Result<ScenarioItem> {
+        let span = self.span(&pair);
+        let rule = pair.as_rule();
+        Ok(match rule {
+            Rule::robot_decl => {
+                let mut children = self.children(pair);
+                let name = self.expect_ident(&mut children)?;
+                let model = self.expect_ident(&mut children)?;
+                let items = self.robot_items(children.rest())?;
+                ScenarioItem::Robot(RobotDecl {
+                    name,
+                    model,
+                    items,
+                    span,
+                })
+            }
+            Rule::fleet_decl => {
+                let mut children = self.children(pair);
+                let name = self.expect_ident(&mut children)?;
+                let count = self.expr(children.expect(Rule::expr)?)?;
+                let model = self.expect_ident(&mut children)?;
+                let items = self.robot_items(children.rest())?;
+                ScenarioItem::Fleet(FleetDecl {
+                    name,
+                    count,
+                    model,
+                    items,
+                    span,
+                })
+            }
+            Rule::graph_decl => {
+                let mut items = Vec::new();
+                for item in pair.into_inner() {
+                    items.push(self.graph_item(item)?);
+                }
+                ScenarioItem::Graph(GraphDecl { items, span })
+            }
+            Rule::controller_block => ScenarioItem::Controller(self.settings(pair)?),
+            Rule::simulate_block => ScenarioItem::Simulate(self.settings(pair)?),
+            Rule::reference_decl => {
+                let mut children = self.children(pair);
+                let value = self.expr(children.expect(Rule::expr)?)?;
+                ScenarioItem::Reference { value, span }
+            }
+            Rule::disturbance_decl => {
+                let mut children = self.children(pair);
+                let robot = self.expect_ident(&mut children)?;
+                let value = self.expr(children.expect(Rule::expr)?)?;
+                ScenarioItem::Disturbance { robot, value, span }
+            }
+            _ => return Err(self.unexpected(&pair)),
+        })
+    }
+
+    fn robot_items(&self, pairs: Pairs<'_, Rule>) -> Result<Vec<RobotItem>> {
+        let mut items = Vec::new();
+        for pair in pairs {
+            let span = self.span(&pair);
+            items.push(match pair.as_rule() {
+                Rule::controller_block => RobotItem::Controller(self.settings(pair)?),
+                Rule::limit_decl => {
+                    let mut children = self.children(pair);
+                    let joint = self.expect_ident(&mut children)?;
+                    let bounds = self.bounds(children.expect(Rule::bounds)?)?;
+                    RobotItem::Limit(LimitDecl {
+                        joint,
+                        bounds,
+                        span,
+                    })
+                }
+                Rule::param_value => {
+                    let mut children = self.children(pair);
+                    let name = self.expect_ident(&mut children)?;
+                    let value = self.expr(children.expect(Rule::expr)?)?;
+                    let estimate = match children.optional(Rule::estimate) {
+                        Some(e) => Some(self.expr(self.children(e).expect(Rule::expr)?)?),
+                        None => None,
+                    };
+                    let interval = match children.optional(Rule::interval) {
+                        Some(i) => Some(self.interval(i)?),
+                        None => None,
+                    };
+                    RobotItem::Value(ParamValue {
+                        name,
+                        value,
+                        estimate,
+                        interval,
+                        span,
+                    })
+                }
+                _ => return Err(self.unexpected(&pair)),
+            });
+        }
+        Ok(items)
+    }
+
+    fn interval(&self, pair: Pair<'_, Rule>) -> Result<Interval> {
+        let span = self.span(&pair);
+        let mut children = self.children(pair);
+        let kind = match children.pairs.next() {
+            Some(p) if p.as_rule() == Rule::bounds => IntervalKind::Bounds(self.bounds(p)?),
+            Some(p) if p.as_rule() == Rule::plus_minus => {
+                let mut inner = self.children(p);
+                let delta = self.expr(inner.expect(Rule::expr)?)?;
+                let percent = inner.optional(Rule::percent).is_some();
+                IntervalKind::PlusMinus { delta, percent }
+            }
+            Some(p) => return Err(self.unexpected(&p)),
+            None => return Err(self.internal_at(span.start as usize, "empty interval")),
+        };
+        Ok(Interval { kind, span })
+    }
+
+    fn bounds(&self, pair: Pair<'_, Rule>) -> Result<Bounds> {
+        let span = self.span(&pair);
+        let mut children = self.children(pair);
+        let lo = self.expr(children.expect(Rule::expr)?)?;
+        let hi = self.expr(children.expect(Rule::expr)?)?;
+        let unit = match children.optional(Rule::unit) {
+            Some(u) => Some(self.unit(u)?),
+            None => None,
+        };
+        Ok(Bounds { lo, hi, unit, span })
+    }
+
+    fn graph_item(&self, pair: Pair<'_, Rule>) -> Result<GraphItem> {
+        let span = self.span(&pair);
+        match pair.as_rule() {
+            Rule::chain => Ok(GraphItem::Chain {
+                nodes: pair.into_inner().map(|p| self.ident(p)).collect(),
+                span,
+            }),
+            Rule::generator => {
+                let mut children = self.children(pair);
+                let kind = self.expect_ident(&mut children)?;
+                let nodes = children.rest().map(|p| self.ident(p)).collect();
+                Ok(GraphItem::Generator { kind, nodes, span })
+            }
+            _ => Err(self.unexpected(&pair)),
+        }
+    }
+
+    fn settings(&self, pair: Pair<'_, Rule>) -> Result<SettingsBlock> {
+        let span = self.span(&pair);
+        let mut settings = Vec::new();
+        for setting in pair.into_inner() {
+            let setting_span = self.span(&setting);
+            let mut children = self.children(setting);
+            let key = self.expect_ident(&mut children)?;
+            let value = self.expr(children.expect(Rule::expr)?)?;
+            settings.push(Setting {
+                key,
+                value,
+                span: setting_span,
+            });
+        }
+        Ok(SettingsBlock { settings, span })
+    }
+
+    // ------------------------------------------------------------ units --
+
+    fn unit(&self, pair: Pair<'_, Rule>) -> Result<Unit> {
+        let span = self.span(&pair);
+        let mut factors = Vec::new();
+        let mut divided = false;
+        for child in pair.into_inner() {
+            match child.as_rule() {
+                Rule::unit_div => divided = true,
+                Rule::unit_factor => {
+                    let factor_span = self.span(&child);
+                    let mut inner = self.children(child);
+                    let name = inner.expect(Rule::unit_name)?.as_str().to_owned();
+                    let exponent = match inner.optional(Rule::unit_exponent) {
+                        Some(e) => match e.as_str().parse::<i32>() {
+                            Ok(v) if (-9..=9).contains(&v) => v,
+                            _ => {
+                                return Err(SyntaxError::UnitExponent {
+                                    span: self.span(&e),
+                                    text: e.as_str().to_owned(),
+                                })
+                            }
+                        },
+                        None => 1,
+                    };
+                    let exponent = if divided { -exponent } else { exponent };
+                    divided = false;
+                    factors.push(UnitFactor {
+                        name,
+                        exponent,
+                        span: factor_span,
+                    });
+                }
+                _ => return Err(self.unexpected(&child)),
+            }
+        }
+        Ok(Unit { factors, span })
+    }
+
+    // ------------------------------------------------------ expressions --
+
+    fn expr(&self, pair: Pair<'_, Rule>) -> Result<Expr> {
+        Ok(self.expr_with_depth(pair)?.0)
+    }
+
+    /// Lowers an expression and returns its tree depth, refusing trees deeper
+    /// than [`MAX_EXPR_DEPTH`] so that every later recursive walk is bounded.
+    fn expr_with_depth(&self, pair: Pair<'_, Rule>) -> Result<(Expr, usize)> {
+        let span = self.span(&pair);
+        // Prefix and right-associative operators make the Pratt parser
+        // recurse once per operator; bound them before it runs.
+        let recursive_ops = pair
+            .clone()
+            .into_inner()
+            .filter(|p| matches!(p.as_rule(), Rule::neg | Rule::pow | Rule::prime))
+            .count();
+        if recursive_ops > MAX_NESTING {
+            return Err(SyntaxError::TooDeep {
+                span,
+                limit: MAX_NESTING,
+            });
+        }
+        pratt()
+            .map_primary(|primary| self.primary(primary))
+            .map_prefix(|op, rhs| {
+                let (rhs, d) = rhs?;
+                let span = self.span(&op).to(rhs.span);
+                node(ExprKind::Neg(Box::new(rhs)), span, d)
+            })
+            .map_postfix(|lhs, op| {
+                let (lhs, d) = lhs?;
+                let span = lhs.span.to(self.span(&op));
+                node(ExprKind::Derivative(Box::new(lhs)), span, d)
+            })
+            .map_infix(|lhs, op, rhs| {
+                let ((lhs, dl), (rhs, dr)) = (lhs?, rhs?);
+                let op = match op.as_rule() {
+                    Rule::add => BinaryOp::Add,
+                    Rule::sub => BinaryOp::Sub,
+                    Rule::mul => BinaryOp::Mul,
+                    Rule::div => BinaryOp::Div,
+                    Rule::pow => BinaryOp::Pow,
+                    _ => return Err(self.unexpected(&op)),
+                };
+                let span = lhs.span.to(rhs.span);
+                let kind = ExprKind::Binary {
+                    op,
+                    lhs: Box::new(lhs),
+                    rhs: Box::new(rhs),
+                };
+                node(kind, span, dl.max(dr))
+            })
+            .parse(pair.into_inner())
+    }
+
+    fn primary(&self, pair: Pair<'_, Rule>) -> Result<(Expr, usize)> {
+        let span = self.span(&pair);
+        match pair.as_rule() {
+            Rule::paren => {
+                let mut children = self.children(pair);
+                let (mut inner, d) = self.expr_with_depth(children.expect(Rule::expr)?)?;
+                inner.span = span;
+                Ok((inner, d))
+            }
+            Rule::name => {
+                let mut children = self.children(pair);
+                let ident = children.expect(Rule::ident)?;
+                node(ExprKind::Name(ident.as_str().to_owned()), span, 0)
+            }
+            Rule::quantity => {
+                let mut children = self.children(pair);
+                let number = children.expect(Rule::number)?;
+                let text = number.as_str();
+                let value = match text.parse::<f64>() {
+                    Ok(v) if v.is_finite() => v,
+                    _ => {
+                        return Err(SyntaxError::NumberOutOfRange {
+                            span: self.span(&number),
+                            text: text.to_owned(),
+                        })
+                    }
+                };
+                let unit = match children.optional(Rule::unit) {
+                    Some(u) => Some(self.unit(u)?),
+                    None => None,
+                };
+                let identity = children.optional(Rule::identity).is_some();
+                let kind = ExprKind::Number {
+                    value,
+                    unit,
+                    identity,
+                };
+                node(kind, span, 0)
+            }
+            Rule::call => {
+                let mut children = self.children(pair);
+                let func = self.expect_ident(&mut children)?;
+                let mut args = Vec::new();
+                let mut deepest = 0;
+                for arg in children.rest() {
+                    let mut inner = self.children(arg);
+                    let name = inner.optional(Rule::ident).map(|p| self.ident(p));
+                    let (value, d) = self.expr_with_depth(inner.expect(Rule::expr)?)?;
+                    deepest = deepest.max(d);
+                    args.push(Arg { name, value });
+                }
+                node(ExprKind::Call { func, args }, span, deepest)
+            }
+            Rule::list => {
+                let mut elements = Vec::new();
+                let mut deepest = 0;
+                for element in pair.into_inner() {
+                    let (e, d) = self.expr_with_depth(element)?;
+                    deepest = deepest.max(d);
+                    elements.push(e);
+                }
+                node(ExprKind::List(elements), span, deepest)
+            }
+            _ => Err(self.unexpected(&pair)),
+        }
+    }
+}
+
+/// Builds a node one level above children of depth `child_depth`, refusing
+/// trees deeper than [`MAX_EXPR_DEPTH`].
+fn node(kind: ExprKind, span: Span, child_depth: usize) -> Result<(Expr, usize)> {
+    let depth = child_depth + 1;
+    if depth > MAX_EXPR_DEPTH {
+        return Err(SyntaxError::TooDeep {
+            span,
+            limit: MAX_EXPR_DEPTH,
+        });
+    }
+    Ok((Expr { kind, span }, depth))
+}
+
+/// The operator table (lowest precedence first): `+ -`, `* /`, unary `-`,
+/// `^` (right-associative, so `-x^2` is `-(x^2)`), postfix `'`.
+fn pratt() -> &'static PrattParser<Rule> {
+    static PRATT: OnceLock<PrattParser<Rule>> = OnceLock::new();
+    PRATT.get_or_init(|| {
+        PrattParser::new()
+            .op(Op::infix(Rule::add, Assoc::Left) | Op::infix(Rule::sub, Assoc::Left))
+            .op(Op::infix(Rule::mul, Assoc::Left) | Op::infix(Rule::div, Assoc::Left))
+            .op(Op::prefix(Rule::neg))
+            .op(Op::infix(Rule::pow, Assoc::Right))
+            .op(Op::postfix(Rule::prime))
+    })
+}
