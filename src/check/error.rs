@@ -500,6 +500,20 @@ pub enum CheckError {
         /// What to write.
         help: &'static str,
     },
+    /// A block lacks a required setting.
+    #[error("`{block}` has no setting `{name}`")]
+    #[diagnostic(code(sync::check::missing_setting), help("{help}"))]
+    MissingSetting {
+        /// The block.
+        #[label("`{name}` is not set")]
+        span: Span,
+        /// The block's keyword.
+        block: &'static str,
+        /// The setting.
+        name: &'static str,
+        /// What to write.
+        help: &'static str,
+    },
     /// A feature the grammar reserves but the checker does not support yet.
     #[error("{what} are not supported yet")]
     #[diagnostic(code(sync::check::not_supported), help("{help}"))]
@@ -838,6 +852,7 @@ impl CheckError {
             | MissingParameter { span, .. }
             | MissingDefinition { span, .. }
             | MissingItem { span, .. }
+            | MissingSetting { span, .. }
             | NotSupported { span, .. }
             | InvertedInterval { span, .. }
             | DegenerateInterval { span, .. }
@@ -875,10 +890,18 @@ pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>, fa
     }
     match candidates.len() {
         0 => fallback.to_owned(),
-        1..=8 => {
-            let list: Vec<String> = candidates.iter().map(|c| format!("`{c}`")).collect();
-            format!("expected one of {}", list.join(", "))
-        }
+        1..=8 => format!("expected {}", one_of(&candidates)),
         _ => fallback.to_owned(),
+    }
+}
+
+/// "`a`", "`a` or `b`", "one of `a`, `b` or `c`".
+pub fn one_of(words: &[&str]) -> String {
+    let quoted: Vec<String> = words.iter().map(|w| format!("`{w}`")).collect();
+    match quoted.as_slice() {
+        [] => "nothing".to_owned(),
+        [one] => one.clone(),
+        [a, b] => format!("{a} or {b}"),
+        [init @ .., last] => format!("one of {} or {last}", init.join(", ")),
     }
 }

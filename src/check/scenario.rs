@@ -2,7 +2,7 @@
 //! initial states; the communication graph; controller weights; reference,
 //! disturbances and simulation settings.
 
-use super::error::{suggest, CheckError};
+use super::error::{one_of, suggest, CheckError};
 use super::expr::{Checker, Scope, Typed};
 use super::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
 use super::units::Dim;
@@ -620,17 +620,11 @@ fn check_controller(
     let matrix = |errors: &mut Vec<CheckError>, key: &'static str, required: bool| -> Option<Option<DMatrix<f64>>> {
         let Some(setting) = settings.get(key) else {
             if required {
-                errors.push(CheckError::MissingItem {
+                errors.push(CheckError::MissingSetting {
                     span: block_span,
-                    scenario: "controller".to_owned(),
-                    what: match key {
-                        "K" => "setting `K`",
-                        "beta" => "setting `beta`",
-                        "H1" => "setting `H1`",
-                        "H2" => "setting `H2`",
-                        _ => "setting `J`",
-                    },
-                    help: "write the weight as a matrix, e.g. `K = 6 I`",
+                    block: "controller",
+                    name: key,
+                    help: "write the weight as a matrix, e.g. `6 I`, `diag(6, 8)` or `[[6, 0], [0, 8]]`",
                 });
                 return None;
             }
@@ -679,10 +673,10 @@ fn check_controller(
     let scalar = |errors: &mut Vec<CheckError>, key: &str, default: Option<f64>| -> Option<(f64, Span)> {
         let Some(setting) = settings.get(key) else {
             if default.is_none() {
-                errors.push(CheckError::MissingItem {
+                errors.push(CheckError::MissingSetting {
                     span: block_span,
-                    scenario: "controller".to_owned(),
-                    what: "setting `gamma`",
+                    block: "controller",
+                    name: "gamma",
                     help: "write the attenuation bound, e.g. `gamma = 0.75`",
                 });
             }
@@ -760,7 +754,7 @@ fn word(
         errors.push(CheckError::UnknownWord {
             span: setting.value.span,
             setting: name,
-            expected: allowed.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", "),
+            expected: one_of(allowed),
             found: found.clone(),
             help: suggest(found, allowed.iter().copied(), "see docs/language.md"),
         });
@@ -769,7 +763,7 @@ fn word(
     errors.push(CheckError::UnknownWord {
         span: setting.value.span,
         setting: name,
-        expected: allowed.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", "),
+        expected: one_of(allowed),
         found: "an expression".to_owned(),
         help: format!("write one of the words, e.g. `{name} = {}`", allowed[0]),
     });
@@ -783,10 +777,10 @@ fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Opti
     let quantity = |errors: &mut Vec<CheckError>, key: &'static str, dim: Dim, default: Option<f64>| -> Option<(f64, Span)> {
         let Some(setting) = settings.get(key) else {
             if default.is_none() {
-                errors.push(CheckError::MissingItem {
+                errors.push(CheckError::MissingSetting {
                     span: block.span,
-                    scenario: "simulate".to_owned(),
-                    what: "setting `duration`",
+                    block: "simulate",
+                    name: "duration",
                     help: "write how long to simulate, e.g. `duration = 4 s`",
                 });
             }

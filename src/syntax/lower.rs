@@ -73,9 +73,11 @@ struct Lower {
 }
 
 impl Lower {
+    /// The pair's span without the whitespace and comments pest's
+    /// implicit-whitespace rules let it absorb after its last token.
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
-        Span::new(self.source, s.start(), s.end())
+        Span::new(self.source, s.start(), s.start() + meaningful_len(pair.as_str()))
     }
 
     fn children<'i>(&self, pair: Pair<'i, Rule>) -> Children<'i> {
@@ -533,6 +535,46 @@ impl Lower {
             _ => Err(self.unexpected(&pair)),
         }
     }
+}
+
+/// The length of `text` up to the end of its last byte that is neither
+/// whitespace nor inside a comment.
+fn meaningful_len(text: &str) -> usize {
+    let bytes = text.as_bytes();
+    let mut end = 0;
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b' ' | b'\t' | b'\r' | b'\n' => i += 1,
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
+                    i += 1;
+                }
+                i += 2;
+            }
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                i += 1;
+                end = i.min(bytes.len());
+            }
+            _ => {
+                // Advance by one UTF-8 character.
+                let width = text[i..].chars().next().map_or(1, char::len_utf8);
+                i += width;
+                end = i;
+            }
+        }
+    }
+    end
 }
 
 /// Builds a node one level above children of depth `child_depth`, refusing
