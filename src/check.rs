@@ -54,11 +54,13 @@ impl FrontendError {
     }
 }
 
-/// A successfully checked scenario and the warnings found on the way.
+/// A successfully checked file and the warnings found on the way.
 #[derive(Clone, Debug)]
 pub struct Checked {
-    /// The scenario.
-    pub scenario: ir::Scenario,
+    /// The scenario; `None` for a model library (a file of models only).
+    pub scenario: Option<ir::Scenario>,
+    /// Every model in scope of the file, by name.
+    pub models: Vec<ir::Model>,
     /// Warnings, sorted by position.
     pub warnings: Vec<FrontendError>,
 }
@@ -110,25 +112,27 @@ pub fn check(sources: &mut SourceMap, root: SourceId, loader: &dyn SourceLoader)
         table.insert(name.name, checked);
     }
 
-    let result = match scenario {
-        Some(s) => scenario::check_scenario(s, &table, &mut check_errors),
-        None => {
-            check_errors.push(CheckError::ScenarioCount {
-                span: Span::file_start(root),
-                found: 0,
-            });
-            None
-        }
-    };
+    // A file without a scenario is a model library: its models are checked.
+    let result = scenario.map(|s| scenario::check_scenario(s, &table, &mut check_errors));
     problems.extend(check_errors.into_iter().map(FrontendError::from));
     problems.sort_by_key(|p| (p.span(), p.is_warning()));
     problems.dedup();
+    if !problems.iter().all(FrontendError::is_warning) {
+        return Err(problems);
+    }
+    let models = table.into_values().flatten().collect();
     match result {
-        Some(scenario) if problems.iter().all(FrontendError::is_warning) => Ok(Checked {
-            scenario,
+        Some(None) => Err(problems),
+        Some(Some(scenario)) => Ok(Checked {
+            scenario: Some(scenario),
+            models,
             warnings: problems,
         }),
-        _ => Err(problems),
+        None => Ok(Checked {
+            scenario: None,
+            models,
+            warnings: problems,
+        }),
     }
 }
 
@@ -317,8 +321,21 @@ pub fn check_text(name: &str, text: &str, loader: &dyn SourceLoader) -> (SourceM
 /// joints, graph with degrees, uncertain parameters and warnings.
 pub fn summary(checked: &Checked, file: &str) -> String {
     use std::fmt::Write as _;
-    let s = &checked.scenario;
     let mut out = String::new();
+    let Some(s) = &checked.scenario else {
+        let _ = writeln!(out, "checked model library ({file})");
+        for model in &checked.models {
+            let _ = writeln!(
+                out,
+                "  model       {:<10} {} joints, {} parameters",
+                model.name,
+                model.joints.len(),
+                model.params.len()
+            );
+        }
+        let _ = writeln!(out, "  warnings    {}", checked.warnings.len());
+        return out;
+    };
     let _ = writeln!(out, "checked scenario `{}` ({file})", s.name);
     let _ = writeln!(out, "  robots      {} with {} joints each", s.robots.len(), s.joints);
     for (i, robot) in s.robots.iter().enumerate() {

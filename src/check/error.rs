@@ -619,7 +619,7 @@ pub enum CheckError {
         value: f64,
     },
     /// A joint's initial angle lies outside its declared limits.
-    #[error("initial angle of `{joint}` ({value} rad) lies outside its limits [{lo}, {hi}] rad")]
+    #[error("initial angle of `{joint}` ({value:.4} rad) lies outside its limits [{lo:.4}, {hi:.4}] rad")]
     #[diagnostic(
         code(sync::check::initial_outside_limits),
         severity(Warning),

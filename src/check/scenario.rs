@@ -104,7 +104,8 @@ pub(super) fn check_scenario(
         });
     }
 
-    if robots_decl.len() < 2 {
+    let declared_robots = decl.items.iter().filter(|i| matches!(i, ScenarioItem::Robot(_))).count();
+    if declared_robots < 2 {
         errors.push(CheckError::MissingItem {
             span: decl.name.span,
             scenario: decl.name.name.clone(),
@@ -256,7 +257,7 @@ pub(super) fn check_scenario(
 
     // Controllers per robot.
     let mut controllers = Vec::with_capacity(robots.len());
-    for (robot, parts) in robots_decl.iter().zip(&robots) {
+    for robot in &robots_decl {
         let overrides: Vec<&SettingsBlock> = robot
             .items
             .iter()
@@ -269,8 +270,10 @@ pub(super) fn check_scenario(
         for block in overrides {
             merged.extend(settings_map(block, "controller", CONTROLLER_SETTINGS, errors));
         }
-        controllers.push(match (&global, parts) {
-            (Some(_), Some(_)) if n > 0 => check_controller(&merged, n, controller_blocks[0].span, errors),
+        // Checked even for robots with errors, so that every problem of the
+        // controller is reported; identical reports are merged later.
+        controllers.push(match &global {
+            Some(_) if n > 0 => check_controller(&merged, n, controller_blocks[0].span, errors),
             _ => None,
         });
     }
@@ -740,6 +743,17 @@ fn not_spd(m: &DMatrix<f64>) -> Option<String> {
     (min <= 0.0).then(|| format!("smallest eigenvalue {min:.6}"))
 }
 
+/// "did you mean" for a close word, else an example of a valid setting.
+fn suggest_word(found: &str, name: &str, allowed: &[&str]) -> String {
+    let example = format!("write one of the words, e.g. `{name} = {}`", allowed.first().unwrap_or(&""));
+    let help = suggest(found, allowed.iter().copied(), &example);
+    if help.starts_with("did you mean") {
+        help
+    } else {
+        example
+    }
+}
+
 /// A setting whose value must be one of `allowed`.
 fn word(
     setting: &crate::syntax::ast::Setting,
@@ -756,7 +770,7 @@ fn word(
             setting: name,
             expected: one_of(allowed),
             found: found.clone(),
-            help: suggest(found, allowed.iter().copied(), "see docs/language.md"),
+            help: suggest_word(found, name, allowed),
         });
         return None;
     }
@@ -765,7 +779,7 @@ fn word(
         setting: name,
         expected: one_of(allowed),
         found: "an expression".to_owned(),
-        help: format!("write one of the words, e.g. `{name} = {}`", allowed[0]),
+        help: suggest_word("", name, allowed),
     });
     None
 }

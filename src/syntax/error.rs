@@ -127,7 +127,10 @@ pub(super) fn from_pest(source: SourceId, text: &str, error: pest::error::Error<
     let span = Span::new(source, position, position + found_len);
     match error.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => {
-            let expected = describe_expected(&positives);
+            let mut expected = describe_expected(&positives);
+            if found_len == 0 && unclosed_braces(&text[..position]) > 0 {
+                expected = format!("{expected}, or `}}` to close the block");
+            }
             let help = help_for(&positives, &text[position..]);
             SyntaxError::Unexpected {
                 span,
@@ -213,6 +216,7 @@ fn describe_expected(positives: &[Rule]) -> String {
 fn rule_name(rule: Rule) -> Option<&'static str> {
     Some(match rule {
         Rule::EOI => "the end of the file",
+        Rule::file => "`use`, `model` or `scenario`",
         Rule::ident | Rule::name => "a name",
         Rule::number | Rule::quantity => "a number",
         Rule::string => "a quoted path",
@@ -275,4 +279,22 @@ fn help_for(positives: &[Rule], rest: &str) -> String {
             .to_owned();
     }
     "check the syntax against docs/language.md".to_owned()
+}
+
+/// How many `{` are still open at the end of `text` (comments skipped).
+fn unclosed_braces(text: &str) -> usize {
+    let mut depth = 0usize;
+    let mut in_comment = false;
+    let mut previous = '\0';
+    for c in text.chars() {
+        match c {
+            '\n' => in_comment = false,
+            '/' if previous == '/' => in_comment = true,
+            '{' if !in_comment => depth += 1,
+            '}' if !in_comment => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        previous = c;
+    }
+    depth
 }

@@ -16,3 +16,4 @@ fn parses_stdlib_and_example() {
     ok(include_str!("../../stdlib/planar2.sync"));
     ok(include_str!("../../examples/paper.sync"));
 }
+
