@@ -19,7 +19,9 @@ pub mod units;
 pub use error::CheckError;
 pub use scenario::DEFAULT_MARGIN;
 
-use crate::source::{join_relative, stdlib_module, stdlib_modules, Origin, SourceLoader, SourceMap};
+use crate::source::{
+    join_relative, stdlib_module, stdlib_modules, Origin, SourceLoader, SourceMap,
+};
 use crate::span::{SourceId, Span};
 use crate::syntax::{self, ast, SyntaxError};
 use miette::Diagnostic;
@@ -67,10 +69,17 @@ pub struct Checked {
 
 /// Checks the file `root` of `sources` (already added), loading imports
 /// through `loader`. On failure returns every error and warning, sorted.
-pub fn check(sources: &mut SourceMap, root: SourceId, loader: &dyn SourceLoader) -> Result<Checked, Vec<FrontendError>> {
+pub fn check(
+    sources: &mut SourceMap,
+    root: SourceId,
+    loader: &dyn SourceLoader,
+) -> Result<Checked, Vec<FrontendError>> {
     let mut problems: Vec<FrontendError> = Vec::new();
     let mut check_errors: Vec<CheckError> = Vec::new();
-    let text = sources.get(root).map(|f| f.text.clone()).unwrap_or_default();
+    let text = sources
+        .get(root)
+        .map(|f| f.text.clone())
+        .unwrap_or_default();
     let file = match syntax::parse(root, &text) {
         Ok(file) => file,
         Err(e) => return Err(vec![e.into()]),
@@ -78,7 +87,14 @@ pub fn check(sources: &mut SourceMap, root: SourceId, loader: &dyn SourceLoader)
 
     let mut modules = Modules::default();
     let mut stack = vec![root];
-    let root_models = modules.models_of(&file, sources, loader, &mut stack, &mut problems, &mut check_errors);
+    let root_models = modules.models_of(
+        &file,
+        sources,
+        loader,
+        &mut stack,
+        &mut problems,
+        &mut check_errors,
+    );
 
     let mut scenarios = file.items.iter().filter_map(|i| match i {
         ast::Item::Scenario(s) => Some(s),
@@ -189,13 +205,23 @@ impl Modules {
         for item in &file.items {
             match item {
                 ast::Item::Model(_) => visible.extend(own_iter.next()),
-                ast::Item::Scenario(s) if stack.len() > 1 => errors.push(CheckError::ImportedScenario {
-                    span: s.name.span,
-                    name: s.name.name.clone(),
-                }),
+                ast::Item::Scenario(s) if stack.len() > 1 => {
+                    errors.push(CheckError::ImportedScenario {
+                        span: s.name.span,
+                        name: s.name.name.clone(),
+                    })
+                }
                 ast::Item::Scenario(_) => {}
                 ast::Item::Use(u) => {
-                    visible.extend(self.import(u, file.source, sources, loader, stack, problems, errors));
+                    visible.extend(self.import(
+                        u,
+                        file.source,
+                        sources,
+                        loader,
+                        stack,
+                        problems,
+                        errors,
+                    ));
                 }
             }
         }
@@ -215,9 +241,16 @@ impl Modules {
     ) -> Vec<DeclRef> {
         let (name, text, origin, only, span) = match &decl.target {
             ast::UseTarget::Std { segments } => {
-                let path = segments.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join("::");
+                let path = segments
+                    .iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join("::");
                 if segments.first().map(|s| s.name.as_str()) != Some("std") || segments.len() > 3 {
-                    errors.push(CheckError::BadUsePath { span: decl.span, path });
+                    errors.push(CheckError::BadUsePath {
+                        span: decl.span,
+                        path,
+                    });
                     return Vec::new();
                 }
                 let module = &segments[1];
@@ -225,7 +258,11 @@ impl Modules {
                     errors.push(CheckError::UnknownModule {
                         span: module.span,
                         name: module.name.clone(),
-                        help: crate::check::error::suggest(&module.name, stdlib_modules(), "see docs/language.md for the standard library"),
+                        help: crate::check::error::suggest(
+                            &module.name,
+                            stdlib_modules(),
+                            "see docs/language.md for the standard library",
+                        ),
                     });
                     return Vec::new();
                 };
@@ -238,7 +275,10 @@ impl Modules {
                 )
             }
             ast::UseTarget::File { path, span } => {
-                let importer_name = sources.get(importer).map(|f| f.name.clone()).unwrap_or_default();
+                let importer_name = sources
+                    .get(importer)
+                    .map(|f| f.name.clone())
+                    .unwrap_or_default();
                 let resolved = join_relative(&importer_name, path);
                 let text = match sources.find(&resolved) {
                     Some(id) => Ok(sources.get(id).map(|f| f.text.clone()).unwrap_or_default()),
@@ -250,7 +290,11 @@ impl Modules {
         let text = match text {
             Ok(t) => t,
             Err(reason) => {
-                errors.push(CheckError::MissingFile { span, path: name, reason });
+                errors.push(CheckError::MissingFile {
+                    span,
+                    path: name,
+                    reason,
+                });
                 return Vec::new();
             }
         };
@@ -295,12 +339,22 @@ impl Modules {
                     .filter(|r| self.decl(*r).name.name == wanted.name)
                     .collect();
                 if found.is_empty() {
-                    let names: Vec<String> = visible.iter().map(|r| self.decl(*r).name.name.clone()).collect();
+                    let names: Vec<String> = visible
+                        .iter()
+                        .map(|r| self.decl(*r).name.name.clone())
+                        .collect();
                     errors.push(CheckError::UnknownImport {
                         span: wanted.span,
-                        module: name.trim_start_matches("std/").trim_end_matches(".sync").to_owned(),
+                        module: name
+                            .trim_start_matches("std/")
+                            .trim_end_matches(".sync")
+                            .to_owned(),
                         name: wanted.name.clone(),
-                        help: crate::check::error::suggest(&wanted.name, names.iter().map(String::as_str), "the module declares no models"),
+                        help: crate::check::error::suggest(
+                            &wanted.name,
+                            names.iter().map(String::as_str),
+                            "the module declares no models",
+                        ),
                     });
                 }
                 found
@@ -310,7 +364,11 @@ impl Modules {
 }
 
 /// Adds `text` as the root file `name` to a new source map and checks it.
-pub fn check_text(name: &str, text: &str, loader: &dyn SourceLoader) -> (SourceMap, Result<Checked, Vec<FrontendError>>) {
+pub fn check_text(
+    name: &str,
+    text: &str,
+    loader: &dyn SourceLoader,
+) -> (SourceMap, Result<Checked, Vec<FrontendError>>) {
     let mut sources = SourceMap::new();
     let root = sources.add(name, text, Origin::User);
     let result = check(&mut sources, root, loader);
@@ -337,7 +395,12 @@ pub fn summary(checked: &Checked, file: &str) -> String {
         return out;
     };
     let _ = writeln!(out, "checked scenario `{}` ({file})", s.name);
-    let _ = writeln!(out, "  robots      {} with {} joints each", s.robots.len(), s.joints);
+    let _ = writeln!(
+        out,
+        "  robots      {} with {} joints each",
+        s.robots.len(),
+        s.joints
+    );
     for (i, robot) in s.robots.iter().enumerate() {
         let model = s.models.get(robot.model).map_or("?", |m| m.name.as_str());
         let neighbours: Vec<&str> = s.graph.neighbours[i]
@@ -359,10 +422,17 @@ pub fn summary(checked: &Checked, file: &str) -> String {
         .iter()
         .map(|(a, b)| format!("{} -- {}", s.robots[*a].name, s.robots[*b].name))
         .collect();
-    let _ = writeln!(out, "  graph       {} edges: {}", edges.len(), edges.join(", "));
+    let _ = writeln!(
+        out,
+        "  graph       {} edges: {}",
+        edges.len(),
+        edges.join(", ")
+    );
     let mut uncertain = 0;
     for robot in &s.robots {
-        let Some(model) = s.models.get(robot.model) else { continue };
+        let Some(model) = s.models.get(robot.model) else {
+            continue;
+        };
         let items: Vec<String> = model
             .params
             .iter()

@@ -7,7 +7,10 @@
 
 use crate::source::SourceMap;
 use crate::span::Span;
-use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, Severity, SourceCode};
+use miette::{
+    Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, Severity,
+    SourceCode,
+};
 use std::fmt;
 
 /// How to render.
@@ -92,8 +95,15 @@ impl std::error::Error for Report<'_> {}
 
 impl Diagnostic for Report<'_> {
     fn severity(&self) -> Option<Severity> {
-        let all_warnings = self.related.iter().all(|d| d.severity() == Some(Severity::Warning));
-        Some(if all_warnings { Severity::Warning } else { Severity::Error })
+        let all_warnings = self
+            .related
+            .iter()
+            .all(|d| d.severity() == Some(Severity::Warning));
+        Some(if all_warnings {
+            Severity::Warning
+        } else {
+            Severity::Error
+        })
     }
     fn related<'b>(&'b self) -> Option<Box<dyn Iterator<Item = &'b dyn Diagnostic> + 'b>> {
         Some(Box::new(self.related.iter().map(|d| d as &dyn Diagnostic)))
@@ -102,10 +112,18 @@ impl Diagnostic for Report<'_> {
 
 /// Renders `items` (each a diagnostic and its main span), sorted by file and
 /// position, under a summary line naming `subject`.
-pub fn render(items: &[(&dyn Diagnostic, Span)], sources: &SourceMap, subject: &str, options: RenderOptions) -> String {
+pub fn render(
+    items: &[(&dyn Diagnostic, Span)],
+    sources: &SourceMap,
+    subject: &str,
+    options: RenderOptions,
+) -> String {
     let mut sorted: Vec<&(&dyn Diagnostic, Span)> = items.iter().collect();
     sorted.sort_by_key(|(_, span)| (span.source, span.start, span.end));
-    let errors = sorted.iter().filter(|(d, _)| d.severity() != Some(Severity::Warning)).count();
+    let errors = sorted
+        .iter()
+        .filter(|(d, _)| d.severity() != Some(Severity::Warning))
+        .count();
     let warnings = sorted.len() - errors;
     let summary = summary_line(subject, errors, warnings);
     let related = sorted
@@ -139,6 +157,10 @@ fn summary_line(subject: &str, errors: usize, warnings: usize) -> String {
     match (errors, warnings) {
         (0, w) => format!("`{subject}`: {}", plural(w, "warning")),
         (e, 0) => format!("could not check `{subject}`: {}", plural(e, "error")),
-        (e, w) => format!("could not check `{subject}`: {}, {}", plural(e, "error"), plural(w, "warning")),
+        (e, w) => format!(
+            "could not check `{subject}`: {}, {}",
+            plural(e, "error"),
+            plural(w, "warning")
+        ),
     }
 }

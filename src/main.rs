@@ -14,7 +14,11 @@ use syncc::source::{SourceLoader, SourceMap};
 const EXIT_INPUT: u8 = 1;
 
 #[derive(Parser)]
-#[command(name = "syncc", version, about = "Robust synchronising H-infinity controllers for networks of manipulators")]
+#[command(
+    name = "syncc",
+    version,
+    about = "Robust synchronising H-infinity controllers for networks of manipulators"
+)]
 struct Cli {
     /// When to colour diagnostics.
     #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
@@ -90,7 +94,10 @@ fn terminal_width() -> usize {
 
 fn run(command: Command, options: RenderOptions) -> u8 {
     match command {
-        Command::Check { files, deny_warnings } => {
+        Command::Check {
+            files,
+            deny_warnings,
+        } => {
             let mut code = 0;
             for file in files {
                 code = code.max(check_file(&file, deny_warnings, options));
@@ -105,7 +112,10 @@ fn check_file(path: &str, deny_warnings: bool, options: RenderOptions) -> u8 {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("error[sync::cli::unreadable]: cannot read `{path}`: {}", io_reason(&e));
+            eprintln!(
+                "error[sync::cli::unreadable]: cannot read `{path}`: {}",
+                io_reason(&e)
+            );
             return EXIT_INPUT;
         }
     };
@@ -130,8 +140,15 @@ fn check_file(path: &str, deny_warnings: bool, options: RenderOptions) -> u8 {
     }
 }
 
-fn render(problems: &[FrontendError], sources: &SourceMap, path: &str, options: RenderOptions) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, syncc::span::Span)> =
-        problems.iter().map(|p| (p as &dyn miette::Diagnostic, p.span())).collect();
+fn render(
+    problems: &[FrontendError],
+    sources: &SourceMap,
+    path: &str,
+    options: RenderOptions,
+) -> String {
+    let items: Vec<(&dyn miette::Diagnostic, syncc::span::Span)> = problems
+        .iter()
+        .map(|p| (p as &dyn miette::Diagnostic, p.span()))
+        .collect();
     diag::render(&items, sources, path, options)
 }

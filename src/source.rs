@@ -12,7 +12,10 @@ const STDLIB: &[(&str, &str)] = &[
 
 /// The text of standard-library module `name` (`planar2` for `std::planar2`).
 pub fn stdlib_module(name: &str) -> Option<&'static str> {
-    STDLIB.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
+    STDLIB
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
 }
 
 /// The names of the standard-library modules.
@@ -55,7 +58,12 @@ impl SourceMap {
     }
 
     /// Adds a file and returns its id.
-    pub fn add(&mut self, name: impl Into<String>, text: impl Into<String>, origin: Origin) -> SourceId {
+    pub fn add(
+        &mut self,
+        name: impl Into<String>,
+        text: impl Into<String>,
+        origin: Origin,
+    ) -> SourceId {
         let id = SourceId(u32::try_from(self.files.len()).unwrap_or(u32::MAX));
         self.files.push(SourceFile {
             name: name.into(),
@@ -164,11 +172,23 @@ mod tests {
 
     #[test]
     fn joins_relative_to_the_importing_folder() {
-        assert_eq!(join_relative("examples/paper.sync", "./arm.sync"), "examples/arm.sync");
-        assert_eq!(join_relative("examples/paper.sync", "../lib/arm.sync"), "lib/arm.sync");
+        assert_eq!(
+            join_relative("examples/paper.sync", "./arm.sync"),
+            "examples/arm.sync"
+        );
+        assert_eq!(
+            join_relative("examples/paper.sync", "../lib/arm.sync"),
+            "lib/arm.sync"
+        );
         assert_eq!(join_relative("paper.sync", "arm.sync"), "arm.sync");
-        assert_eq!(join_relative("/home/u/a/p.sync", "./b/arm.sync"), "/home/u/a/b/arm.sync");
-        assert_eq!(join_relative("/home/u/p.sync", "/etc/arm.sync"), "/etc/arm.sync");
+        assert_eq!(
+            join_relative("/home/u/a/p.sync", "./b/arm.sync"),
+            "/home/u/a/b/arm.sync"
+        );
+        assert_eq!(
+            join_relative("/home/u/p.sync", "/etc/arm.sync"),
+            "/etc/arm.sync"
+        );
         assert_eq!(join_relative("../x/p.sync", "../y.sync"), "../y.sync");
     }
 

@@ -140,7 +140,10 @@ pub enum CheckError {
     },
     /// Something is declared twice.
     #[error("{what} `{name}` is defined twice")]
-    #[diagnostic(code(sync::check::duplicate), help("remove one of the two, or rename it"))]
+    #[diagnostic(
+        code(sync::check::duplicate),
+        help("remove one of the two, or rename it")
+    )]
     Duplicate {
         /// The second definition.
         #[label("defined again here")]
@@ -362,7 +365,10 @@ pub enum CheckError {
     },
     /// A constant expression evaluates to NaN or infinity.
     #[error("expected a finite value, found {value}")]
-    #[diagnostic(code(sync::check::not_finite), help("check for a division by zero or an overflow"))]
+    #[diagnostic(
+        code(sync::check::not_finite),
+        help("check for a division by zero or an overflow")
+    )]
     NotFinite {
         /// The expression.
         #[label("evaluates to {value}")]
@@ -530,7 +536,10 @@ pub enum CheckError {
     // -------------------------------------------------------- intervals --
     /// An interval whose lower bound exceeds its upper bound.
     #[error("expected lower bound <= upper bound, found [{lo}, {hi}]")]
-    #[diagnostic(code(sync::check::inverted_interval), help("write the smaller bound first"))]
+    #[diagnostic(
+        code(sync::check::inverted_interval),
+        help("write the smaller bound first")
+    )]
     InvertedInterval {
         /// The interval.
         #[label("this interval is empty")]
@@ -583,7 +592,9 @@ pub enum CheckError {
     #[diagnostic(
         code(sync::check::true_value_outside_interval),
         severity(Warning),
-        help("the simulated plant is not covered by the certificate; widen the interval to cover it")
+        help(
+            "the simulated plant is not covered by the certificate; widen the interval to cover it"
+        )
     )]
     TrueValueOutside {
         /// The true value.
@@ -698,7 +709,10 @@ pub enum CheckError {
     },
     /// The same undirected edge twice.
     #[error("edge `{a} -- {b}` is given twice")]
-    #[diagnostic(code(sync::check::duplicate_edge), help("remove one of the two; edges are undirected"))]
+    #[diagnostic(
+        code(sync::check::duplicate_edge),
+        help("remove one of the two; edges are undirected")
+    )]
     DuplicateEdge {
         /// The second occurrence.
         #[label("given again here")]
@@ -743,7 +757,10 @@ pub enum CheckError {
     },
     /// A generator with too few nodes.
     #[error("expected at least {min} robots in `{kind}`, found {found}")]
-    #[diagnostic(code(sync::check::generator_size), help("list the robots: `{kind}(arm1, arm2, ...)`"))]
+    #[diagnostic(
+        code(sync::check::generator_size),
+        help("list the robots: `{kind}(arm1, arm2, ...)`")
+    )]
     GeneratorSize {
         /// The generator.
         #[label("too few robots")]
@@ -878,7 +895,11 @@ impl CheckError {
 
 /// A "did you mean" help: the closest candidate within a small edit
 /// distance, else the list of candidates (or `fallback` when there are none).
-pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>, fallback: &str) -> String {
+pub fn suggest<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    fallback: &str,
+) -> String {
     let candidates: Vec<&str> = candidates.into_iter().collect();
     let best = candidates
         .iter()

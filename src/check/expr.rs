@@ -36,9 +36,6 @@ pub(super) struct Scope {
     pub time: bool,
     /// Whether `noise(...)` may appear.
     pub noise: bool,
-    /// Words such as `rk4` that a setting accepts; a bare name among them
-    /// is returned as [`Value::Word`].
-    pub words: &'static [&'static str],
 }
 
 /// A checked scalar expression.
@@ -80,8 +77,6 @@ pub(super) enum Value {
     List(Vec<Value>, Span),
     /// `s I`: the identity matrix scaled by `s`, of whatever size is needed.
     Identity(Typed),
-    /// A bare word accepted by the scope (`rk4`, `min_gamma`).
-    Word(String, Span),
 }
 
 impl Value {
@@ -89,7 +84,7 @@ impl Value {
     pub fn span(&self) -> Span {
         match self {
             Value::Scalar(t) | Value::Identity(t) => t.span,
-            Value::List(_, span) | Value::Word(_, span) => *span,
+            Value::List(_, span) => *span,
         }
     }
 
@@ -98,7 +93,6 @@ impl Value {
         match self {
             Value::Scalar(_) => "a scalar".to_owned(),
             Value::Identity(_) => "a scaled identity".to_owned(),
-            Value::Word(w, _) => format!("the word `{w}`"),
             Value::List(items, _) => match items.first() {
                 Some(Value::List(row, _)) => format!("a {}×{} matrix", items.len(), row.len()),
                 _ => format!("a list of {}", items.len()),
@@ -220,7 +214,6 @@ impl Checker<'_> {
                         c.scale(BinaryOp::Mul, &minus_one, item, true, span)
                     })
                 }
-                word @ Value::Word(..) => self.word_in_expression(&word),
             },
             ExprKind::Binary { op, lhs, rhs } => {
                 let l = self.value(lhs, scope);
@@ -259,7 +252,7 @@ impl Checker<'_> {
         let mut scale = 1.0;
         for factor in &unit.factors {
             let (d, s) = units::lookup(&factor.name)?;
-            dim = d.powi(factor.exponent).and_then(|p| dim.mul(p))?;
+            dim = d.powi(factor.exponent).and_then(|p| dim.times(p))?;
             scale *= s.powi(factor.exponent);
         }
         Some((dim, scale))
@@ -293,38 +286,25 @@ impl Checker<'_> {
             }
             _ => {}
         }
-        if scope.words.contains(&name) {
-            return Some(Value::Word(name.to_owned(), span));
-        }
         let mut candidates: Vec<&str> = scope.names.keys().map(String::as_str).collect();
         candidates.push("pi");
         if scope.time {
             candidates.push("t");
         }
-        candidates.extend(scope.words.iter().copied());
         let help = if name == "t" {
             "time `t` is only available in `reference` and `disturbance`".to_owned()
         } else {
-            suggest(name, candidates, "declare it with `let` or `param` in the model")
+            suggest(
+                name,
+                candidates,
+                "declare it with `let` or `param` in the model",
+            )
         };
         self.errors.push(CheckError::UnknownName {
             span,
             name: name.to_owned(),
             help,
         });
-        None
-    }
-
-    fn word_in_expression(&mut self, word: &Value) -> Option<Value> {
-        if let Value::Word(w, span) = word {
-            self.errors.push(CheckError::ShapeMismatch {
-                span: *span,
-                what: "an operand".to_owned(),
-                expected: "a number".to_owned(),
-                found: format!("the word `{w}`"),
-                help: "write the word on its own: `method = rk4`".to_owned(),
-            });
-        }
         None
     }
 
@@ -365,13 +345,11 @@ impl Checker<'_> {
             Value::List(items, _) => self.map_list(items, span, &mut |c, item| {
                 c.scale(op, scalar, item, scalar_left, span)
             }),
-            word @ Value::Word(..) => self.word_in_expression(&word),
         }
     }
 
     fn binary(&mut self, op: BinaryOp, l: Value, r: Value, span: Span) -> Option<Value> {
         match (l, r) {
-            (w @ Value::Word(..), _) | (_, w @ Value::Word(..)) => self.word_in_expression(&w),
             (Value::Scalar(a), Value::Scalar(b)) => {
                 self.scalar_binary(op, a, b, span).map(Value::Scalar)
             }
@@ -438,9 +416,9 @@ impl Checker<'_> {
             }
             BinaryOp::Mul | BinaryOp::Div => {
                 let dim = if op == BinaryOp::Mul {
-                    a.dim.mul(b.dim)
+                    a.dim.times(b.dim)
                 } else {
-                    a.dim.div(b.dim)
+                    a.dim.per(b.dim)
                 };
                 let Some(dim) = dim else {
                     self.errors.push(CheckError::BadPower {
@@ -644,7 +622,11 @@ impl Checker<'_> {
                 self.errors.push(CheckError::UnknownFunction {
                     span: func.span,
                     name: func.name.clone(),
-                    help: suggest(&func.name, FUNCTIONS.iter().copied(), "see docs/language.md for the functions"),
+                    help: suggest(
+                        &func.name,
+                        FUNCTIONS.iter().copied(),
+                        "see docs/language.md for the functions",
+                    ),
                 });
                 None
             }
@@ -759,7 +741,9 @@ impl Checker<'_> {
             .map_or_else(|| what.to_owned(), str::to_owned);
         let unit = dim.suggested_unit();
         if typed.bare && typed.dim.is_none() {
-            let shown = typed.constant().map_or_else(|| "1".to_owned(), format_number);
+            let shown = typed
+                .constant()
+                .map_or_else(|| "1".to_owned(), format_number);
             self.errors.push(CheckError::MissingUnit {
                 span: typed.span,
                 expected: dim,
@@ -840,7 +824,13 @@ impl Checker<'_> {
     }
 
     /// Requires a list of `n` scalars of dimension `dim`.
-    pub fn expect_vector(&mut self, value: Value, n: usize, dim: Dim, what: &str) -> Option<Vec<Typed>> {
+    pub fn expect_vector(
+        &mut self,
+        value: Value,
+        n: usize,
+        dim: Dim,
+        what: &str,
+    ) -> Option<Vec<Typed>> {
         let shape_error = |c: &mut Self, v: &Value| {
             c.errors.push(CheckError::ShapeMismatch {
                 span: v.span(),
@@ -871,7 +861,13 @@ impl Checker<'_> {
 
     /// Requires an `n × n` matrix (a list of lists, or `s I`) of scalars of
     /// dimension `dim`, returned row-major.
-    pub fn expect_matrix(&mut self, value: Value, n: usize, dim: Dim, what: &str) -> Option<Vec<Vec<Typed>>> {
+    pub fn expect_matrix(
+        &mut self,
+        value: Value,
+        n: usize,
+        dim: Dim,
+        what: &str,
+    ) -> Option<Vec<Vec<Typed>>> {
         if let Value::Identity(scale) = &value {
             self.expect_dim(scale, dim, what)?;
             let zero = Typed {

@@ -20,20 +20,21 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
     let mut params: Vec<ModelParam> = Vec::new();
     let mut definitions: BTreeMap<&'static str, (Span, &DefinitionValue)> = BTreeMap::new();
 
-    let mut declare = |name: &crate::syntax::ast::Ident, what: &'static str, errors: &mut Vec<CheckError>| {
-        if let Some(first) = first_seen.get(&name.name) {
-            errors.push(CheckError::Duplicate {
-                span: name.span,
-                first: *first,
-                what,
-                name: name.name.clone(),
-            });
-            false
-        } else {
-            first_seen.insert(name.name.clone(), name.span);
-            true
-        }
-    };
+    let mut declare =
+        |name: &crate::syntax::ast::Ident, what: &'static str, errors: &mut Vec<CheckError>| {
+            if let Some(first) = first_seen.get(&name.name) {
+                errors.push(CheckError::Duplicate {
+                    span: name.span,
+                    first: *first,
+                    what,
+                    name: name.name.clone(),
+                });
+                false
+            } else {
+                first_seen.insert(name.name.clone(), name.span);
+                true
+            }
+        };
 
     for item in &decl.items {
         match item {
@@ -94,9 +95,9 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
                     let mut checker = Checker { errors };
                     let constant_scope = Scope::default();
                     let scope_used = if is_const { &constant_scope } else { &scope };
-                    checker
-                        .value(value, scope_used)
-                        .and_then(|v| checker.expect_scalar(v, if is_const { "a constant" } else { "a `let`" }))
+                    checker.value(value, scope_used).and_then(|v| {
+                        checker.expect_scalar(v, if is_const { "a constant" } else { "a `let`" })
+                    })
                 };
                 let what = if is_const { "constant" } else { "binding" };
                 if declare(name, what, errors) {
@@ -147,24 +148,25 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
     let n = joints.len();
 
     let mut checker = Checker { errors };
-    let matrix = |checker: &mut Checker<'_>, key: &'static str, dim: Dim| -> Option<Vec<Vec<Typed>>> {
-        let (_, value) = definitions.get(key)?;
-        match value {
-            DefinitionValue::Expr(e) => {
-                let v = checker.value(e, &scope)?;
-                checker.expect_matrix(v, n, dim, &format!("the {key} matrix"))
+    let matrix =
+        |checker: &mut Checker<'_>, key: &'static str, dim: Dim| -> Option<Vec<Vec<Typed>>> {
+            let (_, value) = definitions.get(key)?;
+            match value {
+                DefinitionValue::Expr(e) => {
+                    let v = checker.value(e, &scope)?;
+                    checker.expect_matrix(v, n, dim, &format!("the {key} matrix"))
+                }
+                DefinitionValue::Auto(span) => {
+                    checker.errors.push(CheckError::AutoNeeds {
+                        span: *span,
+                        what: key,
+                        needs: "a formula: only `coriolis` and `gravity` can be derived",
+                        help: "write the matrix out",
+                    });
+                    None
+                }
             }
-            DefinitionValue::Auto(span) => {
-                checker.errors.push(CheckError::AutoNeeds {
-                    span: *span,
-                    what: key,
-                    needs: "a formula: only `coriolis` and `gravity` can be derived",
-                    help: "write the matrix out",
-                });
-                None
-            }
-        }
-    };
+        };
 
     let inertia = if definitions.contains_key("inertia") {
         matrix(&mut checker, "inertia", Dim::INERTIA)
@@ -186,8 +188,14 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
     let coriolis = match definitions.get("coriolis") {
         Some((_, DefinitionValue::Auto(span))) => Some(Coriolis::Auto(*span)),
         Some(_) => matrix(&mut checker, "coriolis", Dim::CORIOLIS).map(|rows| Coriolis::Explicit {
-            spans: rows.iter().map(|r| r.iter().map(|t| t.span).collect()).collect(),
-            entries: rows.into_iter().map(|r| r.into_iter().map(|t| t.expr).collect()).collect(),
+            spans: rows
+                .iter()
+                .map(|r| r.iter().map(|t| t.span).collect())
+                .collect(),
+            entries: rows
+                .into_iter()
+                .map(|r| r.into_iter().map(|t| t.expr).collect())
+                .collect(),
         }),
         None => {
             checker.errors.push(CheckError::MissingDefinition {
@@ -222,19 +230,22 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
     };
 
     let gravity = match definitions.get("gravity") {
-        Some((_, DefinitionValue::Auto(span))) => match (&potential, definitions.contains_key("potential")) {
-            (Some(p), _) => Some(Gravity::FromPotential(p.expr.clone())),
-            (None, true) => None,
-            (None, false) => {
-                checker.errors.push(CheckError::AutoNeeds {
-                    span: *span,
-                    what: "gravity",
-                    needs: "a `potential`",
-                    help: "write `potential = ...` (energy in N m), or the gravity vector itself",
-                });
-                None
+        Some((_, DefinitionValue::Auto(span))) => {
+            match (&potential, definitions.contains_key("potential")) {
+                (Some(p), _) => Some(Gravity::FromPotential(p.expr.clone())),
+                (None, true) => None,
+                (None, false) => {
+                    checker.errors.push(CheckError::AutoNeeds {
+                        span: *span,
+                        what: "gravity",
+                        needs: "a `potential`",
+                        help:
+                            "write `potential = ...` (energy in N m), or the gravity vector itself",
+                    });
+                    None
+                }
             }
-        },
+        }
         Some((_, DefinitionValue::Expr(e))) => checker
             .value(e, &scope)
             .and_then(|v| checker.expect_vector(v, n, Dim::TORQUE, "the gravity vector"))
@@ -273,8 +284,14 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
         span: decl.span,
         joints,
         params,
-        inertia_spans: inertia.iter().map(|r| r.iter().map(|t| t.span).collect()).collect(),
-        inertia: inertia.into_iter().map(|r| r.into_iter().map(|t| t.expr).collect()).collect(),
+        inertia_spans: inertia
+            .iter()
+            .map(|r| r.iter().map(|t| t.span).collect())
+            .collect(),
+        inertia: inertia
+            .into_iter()
+            .map(|r| r.into_iter().map(|t| t.expr).collect())
+            .collect(),
         coriolis: coriolis?,
         gravity: gravity?,
     })
@@ -289,7 +306,9 @@ fn no_rates(checker: &mut Checker<'_>, entry: &Typed, what: &'static str) {
                 func: name.clone(),
                 place: "in a quantity that depends on angles only",
                 help: match what {
-                    "the inertia matrix" => "the inertia matrix A(x) depends on the joint angles only",
+                    "the inertia matrix" => {
+                        "the inertia matrix A(x) depends on the joint angles only"
+                    }
                     _ => "gravity and potential energy depend on the joint angles only",
                 },
             });
@@ -316,9 +335,9 @@ fn asymmetric_entry(a: &[Vec<Typed>], params: usize) -> Option<(usize, usize)> {
             rates: &q,
             time: 0.0,
         };
-        for i in 0..n {
-            for j in i + 1..n {
-                let x = ir::eval(&a[i][j].expr, &env);
+        for (i, row) in a.iter().enumerate() {
+            for (j, cell) in row.iter().enumerate().skip(i + 1) {
+                let x = ir::eval(&cell.expr, &env);
                 let y = ir::eval(&a[j][i].expr, &env);
                 let scale = x.abs().max(y.abs()).max(1e-300);
                 if (x - y).abs() > 1e-9 * scale {

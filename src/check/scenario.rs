@@ -19,7 +19,16 @@ use std::collections::BTreeMap;
 pub(super) type ModelTable = BTreeMap<String, Option<ir::Model>>;
 
 const CONTROLLER_SETTINGS: &[&str] = &[
-    "gamma", "K", "beta", "H1", "H2", "J", "margin", "objective", "Ks", "H",
+    "gamma",
+    "K",
+    "beta",
+    "H1",
+    "H2",
+    "J",
+    "margin",
+    "objective",
+    "Ks",
+    "H",
 ];
 const SIMULATE_SETTINGS: &[&str] = &["duration", "step", "method", "rtol", "atol", "pairs"];
 const OBJECTIVES: &[&str] = &["feasible", "min_gamma", "max_sync_gain"];
@@ -104,7 +113,11 @@ pub(super) fn check_scenario(
         });
     }
 
-    let declared_robots = decl.items.iter().filter(|i| matches!(i, ScenarioItem::Robot(_))).count();
+    let declared_robots = decl
+        .items
+        .iter()
+        .filter(|i| matches!(i, ScenarioItem::Robot(_)))
+        .count();
     if declared_robots < 2 {
         errors.push(CheckError::MissingItem {
             span: decl.name.span,
@@ -163,7 +176,9 @@ pub(super) fn check_scenario(
     let n = joints.as_ref().map_or(0, |(n, _)| *n);
 
     // Controller: global settings, then per-robot overrides.
-    let global = controller_blocks.first().map(|block| settings_map(block, "controller", CONTROLLER_SETTINGS, errors));
+    let global = controller_blocks
+        .first()
+        .map(|block| settings_map(block, "controller", CONTROLLER_SETTINGS, errors));
     if global.is_none() {
         errors.push(CheckError::MissingItem {
             span: decl.name.span,
@@ -214,7 +229,11 @@ pub(super) fn check_scenario(
             errors.push(CheckError::UnknownRobot {
                 span: robot.span,
                 name: robot.name.clone(),
-                help: suggest(&robot.name, names.iter().copied(), "declare the robot first"),
+                help: suggest(
+                    &robot.name,
+                    names.iter().copied(),
+                    "declare the robot first",
+                ),
             });
             continue;
         }
@@ -268,7 +287,12 @@ pub(super) fn check_scenario(
             .collect();
         let mut merged = global.clone().unwrap_or_default();
         for block in overrides {
-            merged.extend(settings_map(block, "controller", CONTROLLER_SETTINGS, errors));
+            merged.extend(settings_map(
+                block,
+                "controller",
+                CONTROLLER_SETTINGS,
+                errors,
+            ));
         }
         // Checked even for robots with errors, so that every problem of the
         // controller is reported; identical reports are merged later.
@@ -293,7 +317,10 @@ pub(super) fn check_scenario(
             x0: parts.x0,
             dx0: parts.dx0,
             controller: controller?,
-            disturbance: disturbance_of.remove(&robot.name.name).map(|(d, _)| d).unwrap_or_default(),
+            disturbance: disturbance_of
+                .remove(&robot.name.name)
+                .map(|(d, _)| d)
+                .unwrap_or_default(),
         });
     }
     Some(ir::Scenario {
@@ -316,7 +343,11 @@ struct RobotParts {
     dx0: Vec<f64>,
 }
 
-fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError>) -> Option<RobotParts> {
+fn check_robot(
+    robot: &RobotDecl,
+    model: &ir::Model,
+    errors: &mut Vec<CheckError>,
+) -> Option<RobotParts> {
     let before = errors.len();
     let n = model.joints.len();
     let constant = Scope::default();
@@ -344,7 +375,11 @@ fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError
                     "x0" | "dx0" => {
                         let is_x0 = value.name.name == "x0";
                         let dim = if is_x0 { Dim::NONE } else { Dim::RATE };
-                        let what = if is_x0 { "the initial angles" } else { "the initial velocities" };
+                        let what = if is_x0 {
+                            "the initial angles"
+                        } else {
+                            "the initial velocities"
+                        };
                         if value.estimate.is_some() || value.interval.is_some() {
                             errors.push(CheckError::NotSupported {
                                 span: value.span,
@@ -377,13 +412,18 @@ fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError
                             values[index] = check_param_value(value, &model.params[index], errors);
                         }
                         None => {
-                            let mut candidates: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+                            let mut candidates: Vec<&str> =
+                                model.params.iter().map(|p| p.name.as_str()).collect();
                             candidates.extend(["x0", "dx0"]);
                             errors.push(CheckError::UnknownParameter {
                                 span: value.name.span,
                                 name: name.to_owned(),
                                 model: model.name.clone(),
-                                help: suggest(name, candidates, "see the model's `param` declarations"),
+                                help: suggest(
+                                    name,
+                                    candidates,
+                                    "see the model's `param` declarations",
+                                ),
                             });
                         }
                     },
@@ -395,11 +435,17 @@ fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError
                         span: limit.joint.span,
                         name: limit.joint.name.clone(),
                         model: model.name.clone(),
-                        help: suggest(&limit.joint.name, model.joints.iter().map(String::as_str), "see the model's `joints`"),
+                        help: suggest(
+                            &limit.joint.name,
+                            model.joints.iter().map(String::as_str),
+                            "see the model's `joints`",
+                        ),
                     });
                     continue;
                 };
-                if let Some((lo, hi)) = check_bounds(&limit.bounds, Dim::NONE, "a joint limit", errors) {
+                if let Some((lo, hi)) =
+                    check_bounds(&limit.bounds, Dim::NONE, "a joint limit", errors)
+                {
                     limits[k] = Some((lo, hi));
                 }
             }
@@ -409,13 +455,20 @@ fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError
 
     for (param, value) in model.params.iter().zip(&values) {
         if value.is_none() && !seen.contains_key(param.name.as_str()) {
-            let unit = if param.dim.is_none() { String::new() } else { format!(" {}", param.dim.suggested_unit()) };
+            let unit = if param.dim.is_none() {
+                String::new()
+            } else {
+                format!(" {}", param.dim.suggested_unit())
+            };
             errors.push(CheckError::MissingParameter {
                 span: robot.name.span,
                 robot: robot.name.name.clone(),
                 model: model.name.clone(),
                 name: param.name.clone(),
-                help: format!("write `{} = <value>{unit}` in the robot's block", param.name),
+                help: format!(
+                    "write `{} = <value>{unit}` in the robot's block",
+                    param.name
+                ),
             });
         }
     }
@@ -446,15 +499,20 @@ fn check_robot(robot: &RobotDecl, model: &ir::Model, errors: &mut Vec<CheckError
 }
 
 /// `name = value est estimate in interval`.
-fn check_param_value(value: &ParamValue, param: &ir::ModelParam, errors: &mut Vec<CheckError>) -> Option<RobotParam> {
+fn check_param_value(
+    value: &ParamValue,
+    param: &ir::ModelParam,
+    errors: &mut Vec<CheckError>,
+) -> Option<RobotParam> {
     let constant = Scope::default();
     let what = format!("`{}`", param.name);
-    let quantity = |errors: &mut Vec<CheckError>, e: &crate::syntax::ast::Expr| -> Option<(f64, Span)> {
-        let mut checker = Checker { errors };
-        let v = checker.value(e, &constant)?;
-        let t = checker.expect_scalar(v, &what)?;
-        Some((checker.expect_constant(&t, param.dim, &what)?, e.span))
-    };
+    let quantity =
+        |errors: &mut Vec<CheckError>, e: &crate::syntax::ast::Expr| -> Option<(f64, Span)> {
+            let mut checker = Checker { errors };
+            let v = checker.value(e, &constant)?;
+            let t = checker.expect_scalar(v, &what)?;
+            Some((checker.expect_constant(&t, param.dim, &what)?, e.span))
+        };
     let truth = quantity(errors, &value.value);
     let estimate = match &value.estimate {
         Some(e) => quantity(errors, e),
@@ -472,7 +530,8 @@ fn check_param_value(value: &ParamValue, param: &ir::ModelParam, errors: &mut Ve
                     let v = checker.value(delta, &constant)?;
                     let t = checker.expect_scalar(v, "the half-width")?;
                     let d = if *percent {
-                        estimate.abs() * checker.expect_constant(&t, Dim::NONE, "a percentage")? / 100.0
+                        estimate.abs() * checker.expect_constant(&t, Dim::NONE, "a percentage")?
+                            / 100.0
                     } else {
                         checker.expect_constant(&t, param.dim, &what)?
                     };
@@ -489,7 +548,11 @@ fn check_param_value(value: &ParamValue, param: &ir::ModelParam, errors: &mut Ve
             };
             let (lo, hi) = bounds;
             if lo == hi {
-                errors.push(CheckError::DegenerateInterval { span: interval.span, lo, hi });
+                errors.push(CheckError::DegenerateInterval {
+                    span: interval.span,
+                    lo,
+                    hi,
+                });
             }
             if estimate < lo || estimate > hi {
                 errors.push(CheckError::EstimateOutside {
@@ -549,7 +612,12 @@ fn check_param_value(value: &ParamValue, param: &ir::ModelParam, errors: &mut Ve
 }
 
 /// `[lo, hi] unit?` as SI values, checked for order.
-fn check_bounds(bounds: &Bounds, dim: Dim, what: &str, errors: &mut Vec<CheckError>) -> Option<(f64, f64)> {
+fn check_bounds(
+    bounds: &Bounds,
+    dim: Dim,
+    what: &str,
+    errors: &mut Vec<CheckError>,
+) -> Option<(f64, f64)> {
     let constant = Scope::default();
     let mut checker = Checker { errors };
     let (unit_dim, scale) = match &bounds.unit {
@@ -560,7 +628,7 @@ fn check_bounds(bounds: &Bounds, dim: Dim, what: &str, errors: &mut Vec<CheckErr
         let v = checker.value(e, &constant)?;
         let mut t: Typed = checker.expect_scalar(v, what)?;
         if bounds.unit.is_some() {
-            t.dim = t.dim.mul(unit_dim)?;
+            t.dim = t.dim.times(unit_dim)?;
             t.bare = false;
         }
         Some(checker.expect_constant(&t, dim, what)? * scale)
@@ -620,7 +688,10 @@ fn check_controller(
 ) -> Option<Controller> {
     let before = errors.len();
     let constant = Scope::default();
-    let matrix = |errors: &mut Vec<CheckError>, key: &'static str, required: bool| -> Option<Option<DMatrix<f64>>> {
+    let matrix = |errors: &mut Vec<CheckError>,
+                  key: &'static str,
+                  required: bool|
+     -> Option<Option<DMatrix<f64>>> {
         let Some(setting) = settings.get(key) else {
             if required {
                 errors.push(CheckError::MissingSetting {
@@ -658,7 +729,9 @@ fn check_controller(
                     span: setting.value.span,
                     name: key.to_owned(),
                     found,
-                    help: format!("write a symmetric matrix with positive eigenvalues, e.g. `{key} = 6 I`"),
+                    help: format!(
+                        "write a symmetric matrix with positive eigenvalues, e.g. `{key} = 6 I`"
+                    ),
                 });
             }
         }
@@ -673,23 +746,27 @@ fn check_controller(
             });
         }
     }
-    let scalar = |errors: &mut Vec<CheckError>, key: &str, default: Option<f64>| -> Option<(f64, Span)> {
-        let Some(setting) = settings.get(key) else {
-            if default.is_none() {
-                errors.push(CheckError::MissingSetting {
-                    span: block_span,
-                    block: "controller",
-                    name: "gamma",
-                    help: "write the attenuation bound, e.g. `gamma = 0.75`",
-                });
-            }
-            return default.map(|d| (d, block_span));
+    let scalar =
+        |errors: &mut Vec<CheckError>, key: &str, default: Option<f64>| -> Option<(f64, Span)> {
+            let Some(setting) = settings.get(key) else {
+                if default.is_none() {
+                    errors.push(CheckError::MissingSetting {
+                        span: block_span,
+                        block: "controller",
+                        name: "gamma",
+                        help: "write the attenuation bound, e.g. `gamma = 0.75`",
+                    });
+                }
+                return default.map(|d| (d, block_span));
+            };
+            let mut checker = Checker { errors };
+            let v = checker.value(&setting.value, &constant)?;
+            let t = checker.expect_scalar(v, key)?;
+            Some((
+                checker.expect_constant(&t, Dim::NONE, key)?,
+                setting.value.span,
+            ))
         };
-        let mut checker = Checker { errors };
-        let v = checker.value(&setting.value, &constant)?;
-        let t = checker.expect_scalar(v, key)?;
-        Some((checker.expect_constant(&t, Dim::NONE, key)?, setting.value.span))
-    };
     let gamma = scalar(errors, "gamma", None);
     if let Some((g, span)) = gamma {
         if g <= 0.0 {
@@ -745,7 +822,10 @@ fn not_spd(m: &DMatrix<f64>) -> Option<String> {
 
 /// "did you mean" for a close word, else an example of a valid setting.
 fn suggest_word(found: &str, name: &str, allowed: &[&str]) -> String {
-    let example = format!("write one of the words, e.g. `{name} = {}`", allowed.first().unwrap_or(&""));
+    let example = format!(
+        "write one of the words, e.g. `{name} = {}`",
+        allowed.first().unwrap_or(&"")
+    );
     let help = suggest(found, allowed.iter().copied(), &example);
     if help.starts_with("did you mean") {
         help
@@ -788,7 +868,11 @@ fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Opti
     let before = errors.len();
     let settings = settings_map(block, "simulate", SIMULATE_SETTINGS, errors);
     let constant = Scope::default();
-    let quantity = |errors: &mut Vec<CheckError>, key: &'static str, dim: Dim, default: Option<f64>| -> Option<(f64, Span)> {
+    let quantity = |errors: &mut Vec<CheckError>,
+                    key: &'static str,
+                    dim: Dim,
+                    default: Option<f64>|
+     -> Option<(f64, Span)> {
         let Some(setting) = settings.get(key) else {
             if default.is_none() {
                 errors.push(CheckError::MissingSetting {
@@ -834,11 +918,23 @@ fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Opti
     }
     let method = match settings.get("method") {
         None => Some(Method::Rk4),
-        Some(s) => word(s, "method", METHODS, errors).map(|w| if w == "dopri5" { Method::Dopri5 } else { Method::Rk4 }),
+        Some(s) => word(s, "method", METHODS, errors).map(|w| {
+            if w == "dopri5" {
+                Method::Dopri5
+            } else {
+                Method::Rk4
+            }
+        }),
     };
     let pairs = match settings.get("pairs") {
         None => Some(PairSet::Neighbours),
-        Some(s) => word(s, "pairs", PAIR_SETS, errors).map(|w| if w == "all" { PairSet::All } else { PairSet::Neighbours }),
+        Some(s) => word(s, "pairs", PAIR_SETS, errors).map(|w| {
+            if w == "all" {
+                PairSet::All
+            } else {
+                PairSet::Neighbours
+            }
+        }),
     };
     if errors[before..].iter().any(|e| !e.is_warning()) {
         return None;
@@ -873,17 +969,22 @@ fn check_graph(
         }
         return None;
     };
-    let index_of = |ident: &crate::syntax::ast::Ident, errors: &mut Vec<CheckError>| -> Option<usize> {
-        let found = names.iter().position(|n| *n == ident.name);
-        if found.is_none() {
-            errors.push(CheckError::UnknownRobot {
-                span: ident.span,
-                name: ident.name.clone(),
-                help: suggest(&ident.name, names.iter().copied(), "declare the robot first"),
-            });
-        }
-        found
-    };
+    let index_of =
+        |ident: &crate::syntax::ast::Ident, errors: &mut Vec<CheckError>| -> Option<usize> {
+            let found = names.iter().position(|n| *n == ident.name);
+            if found.is_none() {
+                errors.push(CheckError::UnknownRobot {
+                    span: ident.span,
+                    name: ident.name.clone(),
+                    help: suggest(
+                        &ident.name,
+                        names.iter().copied(),
+                        "declare the robot first",
+                    ),
+                });
+            }
+            found
+        };
     let mut edges: BTreeMap<(usize, usize), Span> = BTreeMap::new();
     let mut add = |a: usize, b: usize, span: Span, errors: &mut Vec<CheckError>| {
         if a == b {
@@ -908,7 +1009,8 @@ fn check_graph(
     for (item, _) in items {
         match item {
             GraphItem::Chain { nodes, .. } => {
-                let indices: Vec<Option<usize>> = nodes.iter().map(|n| index_of(n, errors)).collect();
+                let indices: Vec<Option<usize>> =
+                    nodes.iter().map(|n| index_of(n, errors)).collect();
                 for (k, pair) in indices.windows(2).enumerate() {
                     if let [Some(a), Some(b)] = pair {
                         let span = nodes[k].span.to(nodes[k + 1].span);
@@ -921,7 +1023,11 @@ fn check_graph(
                     errors.push(CheckError::UnknownGenerator {
                         span: kind.span,
                         name: kind.name.clone(),
-                        help: suggest(&kind.name, GENERATORS.iter().copied(), "write `complete`, `ring`, `path` or `star`"),
+                        help: suggest(
+                            &kind.name,
+                            GENERATORS.iter().copied(),
+                            "write `complete`, `ring`, `path` or `star`",
+                        ),
                     });
                     continue;
                 }
@@ -935,11 +1041,18 @@ fn check_graph(
                     });
                     continue;
                 }
-                let indices: Option<Vec<usize>> = nodes.iter().map(|n| index_of(n, errors)).collect::<Vec<_>>().into_iter().collect();
+                let indices: Option<Vec<usize>> = nodes
+                    .iter()
+                    .map(|n| index_of(n, errors))
+                    .collect::<Vec<_>>()
+                    .into_iter()
+                    .collect();
                 let Some(indices) = indices else { continue };
                 let m = indices.len();
                 let pairs: Vec<(usize, usize)> = match kind.name.as_str() {
-                    "complete" => (0..m).flat_map(|a| (a + 1..m).map(move |b| (a, b))).collect(),
+                    "complete" => (0..m)
+                        .flat_map(|a| (a + 1..m).map(move |b| (a, b)))
+                        .collect(),
                     "ring" => (0..m).map(|a| (a, (a + 1) % m)).collect(),
                     "path" => (0..m - 1).map(|a| (a, a + 1)).collect(),
                     _ => (1..m).map(|b| (0, b)).collect(),
@@ -964,7 +1077,11 @@ fn check_graph(
     }
     for (i, list) in neighbours.iter().enumerate() {
         if list.is_empty() {
-            let suggestion = names.iter().enumerate().find(|(j, _)| *j != i).map_or("arm2", |(_, n)| *n);
+            let suggestion = names
+                .iter()
+                .enumerate()
+                .find(|(j, _)| *j != i)
+                .map_or("arm2", |(_, n)| *n);
             errors.push(CheckError::IsolatedRobot {
                 span: robots[i].name.span,
                 name: names[i].to_owned(),
@@ -997,7 +1114,10 @@ fn check_graph(
     if count > 1 {
         let groups: Vec<String> = (0..count)
             .map(|c| {
-                let members: Vec<&str> = (0..n).filter(|&v| component[v] == c).map(|v| names[v]).collect();
+                let members: Vec<&str> = (0..n)
+                    .filter(|&v| component[v] == c)
+                    .map(|v| names[v])
+                    .collect();
                 format!("{{{}}}", members.join(", "))
             })
             .collect();

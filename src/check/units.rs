@@ -47,7 +47,7 @@ impl Dim {
     }
 
     /// The product of two dimensions, or `None` on exponent overflow.
-    pub fn mul(self, other: Dim) -> Option<Dim> {
+    pub fn times(self, other: Dim) -> Option<Dim> {
         Some(Dim {
             mass: self.mass.checked_add(other.mass)?,
             length: self.length.checked_add(other.length)?,
@@ -56,8 +56,8 @@ impl Dim {
     }
 
     /// The quotient of two dimensions, or `None` on exponent overflow.
-    pub fn div(self, other: Dim) -> Option<Dim> {
-        self.mul(other.powi(-1)?)
+    pub fn per(self, other: Dim) -> Option<Dim> {
+        self.times(other.powi(-1)?)
     }
 
     /// The dimension to an integer power, or `None` on exponent overflow.
@@ -172,13 +172,16 @@ mod tests {
         assert_eq!(Dim::CORIOLIS.to_string(), "kg m^2/s");
         assert_eq!(Dim::RATE.to_string(), "1/s");
         assert_eq!(Dim::NONE.to_string(), "1");
-        assert_eq!(Dim::new(1, 0, -1).div(Dim::LENGTH).map(|d| d.to_string()), Some("kg/(m s)".to_owned()));
+        assert_eq!(
+            Dim::new(1, 0, -1).per(Dim::LENGTH).map(|d| d.to_string()),
+            Some("kg/(m s)".to_owned())
+        );
     }
 
     #[test]
     fn newton_metre_is_a_torque() {
         let (newton, _) = lookup("N").unwrap_or((Dim::NONE, 0.0));
-        assert_eq!(newton.mul(Dim::LENGTH), Some(Dim::TORQUE));
+        assert_eq!(newton.times(Dim::LENGTH), Some(Dim::TORQUE));
     }
 
     #[test]

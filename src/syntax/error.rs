@@ -67,7 +67,10 @@ pub enum SyntaxError {
     },
     /// A unit exponent that is not a small integer.
     #[error("expected a unit exponent between -9 and 9, found `{text}`")]
-    #[diagnostic(code(sync::syntax::unit_exponent), help("write an exponent such as `^2` or `^-1`"))]
+    #[diagnostic(
+        code(sync::syntax::unit_exponent),
+        help("write an exponent such as `^2` or `^-1`")
+    )]
     UnitExponent {
         /// The exponent.
         #[label("this exponent")]
@@ -117,7 +120,11 @@ impl SyntaxError {
 }
 
 /// Turns pest's error into a [`SyntaxError`] with readable token names.
-pub(super) fn from_pest(source: SourceId, text: &str, error: pest::error::Error<Rule>) -> SyntaxError {
+pub(super) fn from_pest(
+    source: SourceId,
+    text: &str,
+    error: pest::error::Error<Rule>,
+) -> SyntaxError {
     let position = match error.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((start, _)) => start,
@@ -233,7 +240,9 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::param_decl => "`param`",
         Rule::const_decl => "`const`",
         Rule::let_decl => "`let`",
-        Rule::definition | Rule::definition_kind => "`inertia`, `coriolis`, `gravity` or `potential`",
+        Rule::definition | Rule::definition_kind => {
+            "`inertia`, `coriolis`, `gravity` or `potential`"
+        }
         Rule::auto => "`auto`",
         Rule::robot_decl => "`robot`",
         Rule::fleet_decl => "`fleet`",

@@ -17,7 +17,9 @@ const MAX_EXPR_DEPTH: usize = 8 * MAX_NESTING;
 /// Lowers the pairs of a whole file.
 pub(super) fn file(source: SourceId, mut pairs: Pairs<'_, Rule>) -> Result<File> {
     let lower = Lower { source };
-    let top = pairs.next().ok_or_else(|| lower.internal_at(0, "empty parse"))?;
+    let top = pairs
+        .next()
+        .ok_or_else(|| lower.internal_at(0, "empty parse"))?;
     let mut items = Vec::new();
     for pair in top.into_inner() {
         match pair.as_rule() {
@@ -77,7 +79,11 @@ impl Lower {
     /// implicit-whitespace rules let it absorb after its last token.
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
-        Span::new(self.source, s.start(), s.start() + meaningful_len(pair.as_str()))
+        Span::new(
+            self.source,
+            s.start(),
+            s.start() + meaningful_len(pair.as_str()),
+        )
     }
 
     fn children<'i>(&self, pair: Pair<'i, Rule>) -> Children<'i> {
@@ -197,10 +203,12 @@ impl Lower {
                     span,
                 }
             }
-            _ => return Err(SyntaxError::Internal {
-                span,
-                detail: format!("unexpected model item {rule:?}"),
-            }),
+            _ => {
+                return Err(SyntaxError::Internal {
+                    span,
+                    detail: format!("unexpected model item {rule:?}"),
+                })
+            }
         })
     }
 

@@ -1,7 +1,7 @@
 //! Parser tests: one per grammar rule, each asserting the lowered shape.
 
 use super::ast::*;
-use super::{parse, SyntaxError};
+use super::parse;
 use crate::span::SourceId;
 
 fn ok(src: &str) -> File {
@@ -16,4 +16,3 @@ fn parses_stdlib_and_example() {
     ok(include_str!("../../stdlib/planar2.sync"));
     ok(include_str!("../../examples/paper.sync"));
 }
-
