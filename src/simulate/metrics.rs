@@ -1,0 +1,221 @@
+//! Running metrics of one closed-loop run, integrated with the trapezoid rule
+//! over the samples they are given (the RK4 grid or the DP5 output grid).
+//! Memory is proportional to robots + pairs, never to the number of steps.
+
+use super::network::{ClosedLoop, Controller};
+
+/// Metrics of one pair of robots `(a, b)` in one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PairMetrics {
+    /// Name of the first robot.
+    pub a: String,
+    /// Name of the second robot.
+    pub b: String,
+    /// Index of the first robot.
+    pub ia: usize,
+    /// Index of the second robot.
+    pub ib: usize,
+    /// MSE_ab = (1/T) * integral_0^T |e_a - e_b|^2 dt ((rad/s)^2, NOTES §6).
+    pub mse: f64,
+    /// max_t |e_a - e_b| (rad/s).
+    pub max_sync_error: f64,
+    /// |e_a - e_b| at the final time (rad/s).
+    pub final_sync_error: f64,
+    /// Time after which |e_a - e_b| stays within the threshold band (the
+    /// last exit from the band, linearly interpolated between samples);
+    /// `None` if it is outside the band at the final time.
+    pub transient_time: Option<f64>,
+}
+
+/// Metrics of one robot in one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RobotMetrics {
+    /// Robot name.
+    pub name: String,
+    /// max_t |xbar| (Euclidean norm over joints, rad).
+    pub max_tracking_error: f64,
+    /// |xbar| at the final time (rad).
+    pub final_tracking_error: f64,
+    /// integral_0^T |tau|^2 dt ((N m)^2 s).
+    pub effort: f64,
+    /// integral_0^T |z|^2 dt, z from eq. 7.
+    pub z_energy: f64,
+    /// integral_0^T |d|^2 dt, d from eq. 4.
+    pub d_energy: f64,
+    /// z_energy / d_energy; `None` when d_energy is zero.
+    pub ratio: Option<f64>,
+    /// gamma_i^2, the bound eq. 10 asserts for the ratio (from zero initial
+    /// storage; a nonzero initial error adds V_i(e_i(0)) to the budget).
+    pub gamma_sq: f64,
+}
+
+/// All metrics of one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunMetrics {
+    /// Which closed loop.
+    pub controller: Controller,
+    /// Pairs in the order of [`super::Network::pairs`].
+    pub pairs: Vec<PairMetrics>,
+    /// Robots in network order.
+    pub robots: Vec<RobotMetrics>,
+    /// Accepted integration steps.
+    pub steps: usize,
+    /// Rejected step attempts (DP5 only; 0 for RK4).
+    pub rejected_steps: usize,
+    /// Samples the metrics were integrated over.
+    pub samples: usize,
+}
+
+#[derive(Debug, Clone, Default)]
+struct PairAcc {
+    prev_sq: f64,
+    prev_norm: f64,
+    integral: f64,
+    max: f64,
+    above: bool,
+    settle: f64,
+}
+
+#[derive(Debug, Clone, Default)]
+struct RobotAcc {
+    prev: [f64; 3],
+    integral: [f64; 3],
+    max_xbar: f64,
+    last_xbar: f64,
+}
+
+/// Accumulates metrics sample by sample.
+#[derive(Debug, Clone)]
+pub(crate) struct Accumulator {
+    pairs: Vec<(usize, usize)>,
+    threshold: f64,
+    t_prev: Option<f64>,
+    t0: f64,
+    pair: Vec<PairAcc>,
+    robot: Vec<RobotAcc>,
+    samples: usize,
+}
+
+impl Accumulator {
+    pub fn new(pairs: Vec<(usize, usize)>, robots: usize, threshold: f64) -> Self {
+        Accumulator {
+            pair: vec![PairAcc::default(); pairs.len()],
+            pairs,
+            threshold,
+            t_prev: None,
+            t0: 0.0,
+            robot: vec![RobotAcc::default(); robots],
+            samples: 0,
+        }
+    }
+
+    /// Records the sample at `t`; `cl` must have been evaluated at `t` with
+    /// outputs on.
+    pub fn record(&mut self, t: f64, cl: &ClosedLoop<'_>) {
+        let dt = self.t_prev.map(|tp| t - tp);
+        if self.t_prev.is_none() {
+            self.t0 = t;
+        }
+        for (p, &(a, b)) in self.pair.iter_mut().zip(&self.pairs) {
+            let (ea, eb) = (&cl.work[a].e, &cl.work[b].e);
+            let mut sq = 0.0;
+            for k in 0..ea.len() {
+                let d = ea[k] - eb[k];
+                sq += d * d;
+            }
+            let norm = sq.sqrt();
+            match dt {
+                Some(dt) => {
+                    p.integral += 0.5 * dt * (p.prev_sq + sq);
+                    if norm > self.threshold {
+                        p.above = true;
+                    } else if p.above {
+                        // Last exit from the band: interpolate the crossing.
+                        let tp = t - dt;
+                        let frac = if p.prev_norm > norm {
+                            (p.prev_norm - self.threshold) / (p.prev_norm - norm)
+                        } else {
+                            1.0
+                        };
+                        p.settle = tp + frac.clamp(0.0, 1.0) * dt;
+                        p.above = false;
+                    }
+                }
+                None => {
+                    p.above = norm > self.threshold;
+                    p.settle = t;
+                }
+            }
+            p.max = p.max.max(norm);
+            p.prev_sq = sq;
+            p.prev_norm = norm;
+        }
+        for (r, w) in self.robot.iter_mut().zip(&cl.work) {
+            let vals = [w.tau.norm_squared(), w.z.norm_squared(), w.d.norm_squared()];
+            if let Some(dt) = dt {
+                for k in 0..3 {
+                    r.integral[k] += 0.5 * dt * (r.prev[k] + vals[k]);
+                }
+            }
+            r.prev = vals;
+            let xb = w.xbar.norm();
+            r.max_xbar = r.max_xbar.max(xb);
+            r.last_xbar = xb;
+        }
+        self.t_prev = Some(t);
+        self.samples += 1;
+    }
+
+    pub fn finish(
+        &self,
+        controller: Controller,
+        names: &[String],
+        gammas: &[f64],
+        steps: usize,
+        rejected_steps: usize,
+    ) -> RunMetrics {
+        let span = self.t_prev.map_or(0.0, |t| t - self.t0);
+        let pairs = self
+            .pairs
+            .iter()
+            .zip(&self.pair)
+            .map(|(&(a, b), p)| PairMetrics {
+                a: names[a].clone(),
+                b: names[b].clone(),
+                ia: a,
+                ib: b,
+                mse: if span > 0.0 { p.integral / span } else { 0.0 },
+                max_sync_error: p.max,
+                final_sync_error: p.prev_norm,
+                transient_time: if p.above { None } else { Some(p.settle) },
+            })
+            .collect();
+        let robots = self
+            .robot
+            .iter()
+            .enumerate()
+            .map(|(i, r)| RobotMetrics {
+                name: names[i].clone(),
+                max_tracking_error: r.max_xbar,
+                final_tracking_error: r.last_xbar,
+                effort: r.integral[0],
+                z_energy: r.integral[1],
+                d_energy: r.integral[2],
+                ratio: if r.integral[2] > 0.0 {
+                    Some(r.integral[1] / r.integral[2])
+                } else {
+                    None
+                },
+                gamma_sq: gammas[i] * gammas[i],
+            })
+            .collect();
+        RunMetrics {
+            controller,
+            pairs,
+            robots,
+            steps,
+            rejected_steps,
+            samples: self.samples,
+        }
+    }
+}

@@ -1,0 +1,404 @@
+//! The network description ([`Network`], [`RobotSpec`]) and its closed loop
+//! as an [`OdeSystem`] ([`ClosedLoop`]): true plants (eq. 1) driven by the
+//! tracking controller with identified models (eq. 2) and, optionally, the
+//! synchronising term (eq. 11). All per-robot buffers are allocated once.
+
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::linalg::cholesky_solve_in_place;
+use super::model::Manipulator;
+use super::ode::OdeSystem;
+use super::signal::{Disturbance, Reference};
+use super::SimulateError;
+
+/// One robot of the network: its true plant, the controller's identified
+/// model, the gains and weights, and its initial state.
+#[derive(Clone)]
+pub struct RobotSpec {
+    /// Display name (used in tables, CSV headers and diagnostics).
+    pub name: String,
+    /// The plant with its TRUE parameters (eq. 1).
+    pub plant: Arc<dyn Manipulator>,
+    /// The model with the IDENTIFIED parameters used by the controller
+    /// (A^, B^, C^ in eq. 2).
+    pub model: Arc<dyn Manipulator>,
+    /// Tracking gain K (eq. 2), n x n.
+    pub k: DMatrix<f64>,
+    /// beta (eq. 3), n x n.
+    pub beta: DMatrix<f64>,
+    /// Synchronising gain Ks (eq. 11), n x n; ignored by the tracking-only run.
+    pub ks: DMatrix<f64>,
+    /// H1 weight of z (eq. 7), n x n.
+    pub h1: DMatrix<f64>,
+    /// H2 weight of z (eq. 7), n x n.
+    pub h2: DMatrix<f64>,
+    /// J weight of z (eq. 7), n x n.
+    pub j: DMatrix<f64>,
+    /// Attenuation level gamma_i (eq. 10); the report compares the observed
+    /// ratio against gamma_i^2.
+    pub gamma: f64,
+    /// Initial joint angles (rad).
+    pub x0: Vec<f64>,
+    /// Initial joint velocities (rad/s).
+    pub dx0: Vec<f64>,
+    /// External disturbance torque w_i(t); `None` means zero.
+    pub disturbance: Option<Arc<dyn Disturbance>>,
+}
+
+/// A network of robots following a common reference.
+#[derive(Clone)]
+pub struct Network {
+    /// The robots, in a fixed order (their index is their identity).
+    pub robots: Vec<RobotSpec>,
+    /// `neighbours[i]` = N_i, the robots whose e_j robot i receives (eq. 11).
+    pub neighbours: Vec<Vec<usize>>,
+    /// The common reference x_r(t).
+    pub reference: Arc<dyn Reference>,
+}
+
+/// Which closed loop to simulate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Controller {
+    /// Eq. 2 alone (Ks = 0).
+    TrackingOnly,
+    /// Eq. 2 plus the synchronising term of eq. 11.
+    Synchronised,
+}
+
+impl Controller {
+    /// Stable lowercase label (`tracking_only`, `synchronised`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Controller::TrackingOnly => "tracking_only",
+            Controller::Synchronised => "synchronised",
+        }
+    }
+}
+
+impl Network {
+    /// Number of joints per robot (that of the reference).
+    pub fn joints(&self) -> usize {
+        self.reference.joints()
+    }
+
+    /// Checks shapes, the graph and the numbers the run relies on.
+    pub fn validate(&self) -> Result<(), SimulateError> {
+        let n = self.joints();
+        if self.robots.is_empty() {
+            return Err(SimulateError::EmptyNetwork);
+        }
+        if self.neighbours.len() != self.robots.len() {
+            return Err(SimulateError::Dimension {
+                robot: "network".to_string(),
+                what: "neighbour lists".to_string(),
+                expected: self.robots.len(),
+                found: self.neighbours.len(),
+            });
+        }
+        for (i, r) in self.robots.iter().enumerate() {
+            let dim = |what: &str, expected: usize, found: usize| {
+                if expected == found {
+                    Ok(())
+                } else {
+                    Err(SimulateError::Dimension {
+                        robot: r.name.clone(),
+                        what: what.to_string(),
+                        expected,
+                        found,
+                    })
+                }
+            };
+            dim("plant joints", n, r.plant.joints())?;
+            dim("model joints", n, r.model.joints())?;
+            dim("initial angles", n, r.x0.len())?;
+            dim("initial velocities", n, r.dx0.len())?;
+            for (what, m) in [
+                ("K", &r.k),
+                ("beta", &r.beta),
+                ("Ks", &r.ks),
+                ("H1", &r.h1),
+                ("H2", &r.h2),
+                ("J", &r.j),
+            ] {
+                dim(&format!("rows of {what}"), n, m.nrows())?;
+                dim(&format!("columns of {what}"), n, m.ncols())?;
+                if m.iter().any(|v| !v.is_finite()) {
+                    return Err(SimulateError::NonFiniteInput {
+                        robot: r.name.clone(),
+                        what: what.to_string(),
+                    });
+                }
+            }
+            if r.x0.iter().chain(&r.dx0).any(|v| !v.is_finite()) {
+                return Err(SimulateError::NonFiniteInput {
+                    robot: r.name.clone(),
+                    what: "initial state".to_string(),
+                });
+            }
+            if !(r.gamma > 0.0) || !r.gamma.is_finite() {
+                return Err(SimulateError::InvalidConfig {
+                    what: format!("gamma of {}", r.name),
+                    expected: "a positive finite number".to_string(),
+                    found: r.gamma,
+                });
+            }
+            for &j in &self.neighbours[i] {
+                if j >= self.robots.len() || j == i {
+                    return Err(SimulateError::Graph {
+                        robot: r.name.clone(),
+                        neighbour: j,
+                        robots: self.robots.len(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The neighbouring pairs `(a, b)` with `a < b` (an edge in either
+    /// direction), sorted; with `all` every pair of robots.
+    pub fn pairs(&self, all: bool) -> Vec<(usize, usize)> {
+        let n = self.robots.len();
+        let mut out = Vec::new();
+        for a in 0..n {
+            for b in (a + 1)..n {
+                let linked = self.neighbours.get(a).is_some_and(|v| v.contains(&b))
+                    || self.neighbours.get(b).is_some_and(|v| v.contains(&a));
+                if all || linked {
+                    out.push((a, b));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Per-robot work buffers (allocated once per run).
+#[derive(Debug, Clone)]
+pub(crate) struct RobotWork {
+    pub x: DVector<f64>,
+    pub dx: DVector<f64>,
+    /// xbar = x - x_r (eq. 3).
+    pub xbar: DVector<f64>,
+    pub dxbar: DVector<f64>,
+    /// e = xbar' + beta xbar (eq. 3).
+    pub e: DVector<f64>,
+    /// q = x_r' - beta xbar.
+    pub q: DVector<f64>,
+    /// q' = x_r'' - beta xbar'.
+    pub qd: DVector<f64>,
+    /// sum_{j in N_i} (e_j - e_i).
+    pub diff: DVector<f64>,
+    /// tau_s = Ks diff (eq. 11); zero for tracking only.
+    pub ts: DVector<f64>,
+    /// tau (eq. 2).
+    pub tau: DVector<f64>,
+    pub w: DVector<f64>,
+    /// d = w + (A^-A) q' + (B^-B) q + (C^-C) (eq. 4), only with outputs.
+    pub d: DVector<f64>,
+    /// z = H1 e + H2 sum(e_i - e_j) + J tau_s (eq. 7), only with outputs.
+    pub z: DVector<f64>,
+    pub rhs: DVector<f64>,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DVector<f64>,
+    ah: DMatrix<f64>,
+    bh: DMatrix<f64>,
+    ch: DVector<f64>,
+}
+
+impl RobotWork {
+    fn new(n: usize) -> Self {
+        let v = || DVector::zeros(n);
+        let m = || DMatrix::zeros(n, n);
+        RobotWork {
+            x: v(),
+            dx: v(),
+            xbar: v(),
+            dxbar: v(),
+            e: v(),
+            q: v(),
+            qd: v(),
+            diff: v(),
+            ts: v(),
+            tau: v(),
+            w: v(),
+            d: v(),
+            z: v(),
+            rhs: v(),
+            a: m(),
+            b: m(),
+            c: v(),
+            ah: m(),
+            bh: m(),
+            ch: v(),
+        }
+    }
+}
+
+/// The closed loop of a whole network as an [`OdeSystem`]; state layout:
+/// robot i occupies `[x_i (n), x_i' (n)]` at offset `2 n i`.
+pub struct ClosedLoop<'a> {
+    net: &'a Network,
+    sync: bool,
+    n: usize,
+    pub(crate) work: Vec<RobotWork>,
+    xr: Vec<f64>,
+    dxr: Vec<f64>,
+    ddxr: Vec<f64>,
+}
+
+impl<'a> ClosedLoop<'a> {
+    /// Buffers for `net` under `controller`; call [`Network::validate`] first.
+    pub fn new(net: &'a Network, controller: Controller) -> Self {
+        let n = net.joints();
+        ClosedLoop {
+            net,
+            sync: controller == Controller::Synchronised,
+            n,
+            work: (0..net.robots.len()).map(|_| RobotWork::new(n)).collect(),
+            xr: vec![0.0; n],
+            dxr: vec![0.0; n],
+            ddxr: vec![0.0; n],
+        }
+    }
+
+    /// The initial state `[x_1(0), x_1'(0), x_2(0), ...]`.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let mut y = Vec::with_capacity(2 * self.n * self.net.robots.len());
+        for r in &self.net.robots {
+            y.extend_from_slice(&r.x0);
+            y.extend_from_slice(&r.dx0);
+        }
+        y
+    }
+
+    /// Evaluates the closed loop at `(t, y)`, writing `y'` into `dy`; with
+    /// `outputs` also computes d_i and z_i into the work buffers.
+    pub(crate) fn evaluate(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        outputs: bool,
+    ) -> Result<(), SimulateError> {
+        let n = self.n;
+        self.net
+            .reference
+            .eval(t, &mut self.xr, &mut self.dxr, &mut self.ddxr);
+        // Pass 1: errors (eq. 3) and the auxiliary q, q'.
+        for (i, (w, r)) in self.work.iter_mut().zip(&self.net.robots).enumerate() {
+            let o = 2 * n * i;
+            w.x.as_mut_slice().copy_from_slice(&y[o..o + n]);
+            w.dx.as_mut_slice().copy_from_slice(&y[o + n..o + 2 * n]);
+            for k in 0..n {
+                w.xbar[k] = w.x[k] - self.xr[k];
+                w.dxbar[k] = w.dx[k] - self.dxr[k];
+                w.q[k] = self.dxr[k];
+                w.qd[k] = self.ddxr[k];
+            }
+            w.e.copy_from(&w.dxbar);
+            w.e.gemv(1.0, &r.beta, &w.xbar, 1.0);
+            w.q.gemv(-1.0, &r.beta, &w.xbar, 1.0);
+            w.qd.gemv(-1.0, &r.beta, &w.dxbar, 1.0);
+        }
+        // Pass 2: sum_{j in N_i} (e_j - e_i) (eq. 11).
+        for i in 0..self.work.len() {
+            let mut diff = std::mem::replace(&mut self.work[i].diff, DVector::zeros(0));
+            diff.fill(0.0);
+            for &j in &self.net.neighbours[i] {
+                for k in 0..n {
+                    diff[k] += self.work[j].e[k] - self.work[i].e[k];
+                }
+            }
+            self.work[i].diff = diff;
+        }
+        // Pass 3: torques and accelerations.
+        for (i, (w, r)) in self.work.iter_mut().zip(&self.net.robots).enumerate() {
+            let o = 2 * n * i;
+            if self.sync {
+                w.ts.gemv(1.0, &r.ks, &w.diff, 0.0);
+            } else {
+                w.ts.fill(0.0);
+            }
+            let (xs, dxs) = (w.x.as_slice(), w.dx.as_slice());
+            r.model.eval(xs, dxs, &mut w.ah, &mut w.bh, &mut w.ch);
+            r.plant.eval(xs, dxs, &mut w.a, &mut w.b, &mut w.c);
+            // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
+            w.tau.copy_from(&w.ch);
+            w.tau += &w.ts;
+            w.tau.gemv(1.0, &w.ah, &w.qd, 1.0);
+            w.tau.gemv(1.0, &w.bh, &w.q, 1.0);
+            w.tau.gemv(-1.0, &r.k, &w.e, 1.0);
+            match &r.disturbance {
+                Some(d) => d.eval(t, w.w.as_mut_slice()),
+                None => w.w.fill(0.0),
+            }
+            if outputs {
+                // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
+                w.d.copy_from(&w.w);
+                w.d += &w.ch;
+                w.d -= &w.c;
+                w.d.gemv(1.0, &w.ah, &w.qd, 1.0);
+                w.d.gemv(-1.0, &w.a, &w.qd, 1.0);
+                w.d.gemv(1.0, &w.bh, &w.q, 1.0);
+                w.d.gemv(-1.0, &w.b, &w.q, 1.0);
+                // z = H1 e + H2 sum_j (e_i - e_j) + J u, u = tau_s (eq. 7);
+                // note sum_j (e_i - e_j) = -diff.
+                w.z.gemv(1.0, &r.h1, &w.e, 0.0);
+                w.z.gemv(-1.0, &r.h2, &w.diff, 1.0);
+                w.z.gemv(1.0, &r.j, &w.ts, 1.0);
+            }
+            // A x'' = tau + w - B x' - C (eq. 1)
+            w.rhs.copy_from(&w.tau);
+            w.rhs += &w.w;
+            w.rhs -= &w.c;
+            w.rhs.gemv(-1.0, &w.b, &w.dx, 1.0);
+            if !cholesky_solve_in_place(&mut w.a, &mut w.rhs) {
+                return Err(SimulateError::InertiaNotPositiveDefinite {
+                    robot: r.name.clone(),
+                    time: t,
+                });
+            }
+            dy[o..o + n].copy_from_slice(w.dx.as_slice());
+            dy[o + n..o + 2 * n].copy_from_slice(w.rhs.as_slice());
+        }
+        Ok(())
+    }
+
+    /// Fails with `diverged` if any robot's state is non-finite or beyond
+    /// `bound` in absolute value.
+    pub fn check_state(&self, t: f64, y: &[f64], bound: f64) -> Result<(), SimulateError> {
+        let n = self.n;
+        for (i, r) in self.net.robots.iter().enumerate() {
+            let block = &y[2 * n * i..2 * n * (i + 1)];
+            for (k, &v) in block.iter().enumerate() {
+                let what = if k < n { "angle" } else { "velocity" };
+                let joint = k % n + 1;
+                if !v.is_finite() || v.abs() > bound {
+                    return Err(SimulateError::Diverged {
+                        robot: r.name.clone(),
+                        time: t,
+                        quantity: format!("{what} of joint {joint}"),
+                        value: v,
+                        bound,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl OdeSystem for ClosedLoop<'_> {
+    fn dim(&self) -> usize {
+        2 * self.n * self.net.robots.len()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimulateError> {
+        self.evaluate(t, y, dy, false)
+    }
+}

@@ -1,0 +1,178 @@
+//! The side-by-side result of the two closed loops ([`Comparison`]): JSON
+//! through serde and a fixed-format text table like the paper's Table 2.
+
+use std::fmt::Write;
+
+use super::metrics::{RobotMetrics, RunMetrics};
+use super::{Method, SimConfig};
+
+/// One pair's MSE under both controllers.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PairComparison {
+    /// First robot.
+    pub a: String,
+    /// Second robot.
+    pub b: String,
+    /// MSE with the synchronising controller ((rad/s)^2).
+    pub mse_sync: f64,
+    /// MSE with the tracking controller alone ((rad/s)^2).
+    pub mse_tracking_only: f64,
+    /// 1 - mse_sync / mse_tracking_only (`None` if the latter is zero).
+    pub improvement: Option<f64>,
+    /// Transient time with the synchronising controller (s).
+    pub transient_sync: Option<f64>,
+    /// Transient time with the tracking controller alone (s).
+    pub transient_tracking_only: Option<f64>,
+}
+
+/// Both runs of a scenario, side by side.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Comparison {
+    /// `rk4` or `dp5`.
+    pub method: String,
+    /// Metric grid spacing (s): the RK4 step or the DP5 output grid.
+    pub dt: f64,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// DP5 relative tolerance (absent for RK4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    /// DP5 absolute tolerance (absent for RK4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
+    /// Transient band on |e_i - e_j| (rad/s).
+    pub transient_threshold: f64,
+    /// Per pair, both controllers.
+    pub pairs: Vec<PairComparison>,
+    /// Full metrics of the tracking-only run.
+    pub tracking_only: RunMetrics,
+    /// Full metrics of the synchronised run.
+    pub synchronised: RunMetrics,
+}
+
+impl Comparison {
+    /// Combines the two runs (which must cover the same pairs).
+    pub fn new(cfg: &SimConfig, tracking_only: RunMetrics, synchronised: RunMetrics) -> Self {
+        let pairs = tracking_only
+            .pairs
+            .iter()
+            .zip(&synchronised.pairs)
+            .map(|(t, s)| PairComparison {
+                a: t.a.clone(),
+                b: t.b.clone(),
+                mse_sync: s.mse,
+                mse_tracking_only: t.mse,
+                improvement: if t.mse > 0.0 {
+                    Some(1.0 - s.mse / t.mse)
+                } else {
+                    None
+                },
+                transient_sync: s.transient_time,
+                transient_tracking_only: t.transient_time,
+            })
+            .collect();
+        let (rtol, atol) = match cfg.method {
+            Method::Rk4 { .. } => (None, None),
+            Method::Dp5 { options, .. } => (Some(options.rtol), Some(options.atol)),
+        };
+        Comparison {
+            method: cfg.method.name().to_string(),
+            dt: cfg.method.grid_dt(),
+            duration: cfg.duration,
+            rtol,
+            atol,
+            transient_threshold: cfg.transient_threshold,
+            pairs,
+            tracking_only,
+            synchronised,
+        }
+    }
+
+    /// True if the synchronising controller lowers every pair's MSE.
+    pub fn sync_improves_every_pair(&self) -> bool {
+        self.pairs.iter().all(|p| p.mse_sync < p.mse_tracking_only)
+    }
+
+    /// The text table: pairs x {tracking-only, synchronised, improvement}
+    /// (MSE in (rad/s)^2 with 4 decimals, improvement in percent with 2),
+    /// transient times (s, 3 decimals), then per robot and controller the
+    /// max/final tracking error (rad), effort ((N m)^2 s) and the observed
+    /// ratio integral|z|^2 / integral|d|^2 against gamma^2.
+    pub fn to_table(&self) -> String {
+        let mut s = String::new();
+        let _ = write!(
+            s,
+            "method {}  dt {:.3e} s  duration {:.3} s",
+            self.method, self.dt, self.duration
+        );
+        if let (Some(r), Some(a)) = (self.rtol, self.atol) {
+            let _ = write!(s, "  rtol {r:.1e}  atol {a:.1e}");
+        }
+        s.push('\n');
+        let w = self
+            .pairs
+            .iter()
+            .map(|p| p.a.len() + p.b.len() + 1)
+            .chain(self.tracking_only.robots.iter().map(|r| r.name.len()))
+            .max()
+            .unwrap_or(4)
+            .max(5);
+        let _ = writeln!(
+            s,
+            "\nMSE of e_i - e_j ((rad/s)^2), transient band |e_i - e_j| <= {:.3} rad/s",
+            self.transient_threshold
+        );
+        let _ = writeln!(
+            s,
+            "{:<w$}  {:>14}  {:>14}  {:>11}  {:>13}  {:>13}",
+            "pair", "tracking-only", "synchronised", "improvement", "t_trans track", "t_trans sync"
+        );
+        for p in &self.pairs {
+            let label = format!("{}-{}", p.a, p.b);
+            let _ = writeln!(
+                s,
+                "{:<w$}  {:>14.4}  {:>14.4}  {:>11}  {:>13}  {:>13}",
+                label,
+                p.mse_tracking_only,
+                p.mse_sync,
+                p.improvement
+                    .map_or("-".to_string(), |v| format!("{:.2}%", 100.0 * v)),
+                fmt_opt(p.transient_tracking_only),
+                fmt_opt(p.transient_sync),
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\n{:<w$}  {:<13}  {:>12}  {:>12}  {:>12}  {:>12}  {:>8}",
+            "robot", "controller", "max |xbar|", "final |xbar|", "effort", "|z|^2/|d|^2", "gamma^2"
+        );
+        for (t, y) in self
+            .tracking_only
+            .robots
+            .iter()
+            .zip(&self.synchronised.robots)
+        {
+            robot_row(&mut s, w, "tracking-only", t);
+            robot_row(&mut s, w, "synchronised", y);
+        }
+        s
+    }
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or("unsettled".to_string(), |v| format!("{v:.3}"))
+}
+
+fn robot_row(s: &mut String, w: usize, label: &str, r: &RobotMetrics) {
+    let _ = writeln!(
+        s,
+        "{:<w$}  {:<13}  {:>12.6}  {:>12.6}  {:>12.4e}  {:>12}  {:>8.4}",
+        r.name,
+        label,
+        r.max_tracking_error,
+        r.final_tracking_error,
+        r.effort,
+        r.ratio.map_or("-".to_string(), |v| format!("{v:.4e}")),
+        r.gamma_sq
+    );
+}
