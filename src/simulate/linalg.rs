@@ -16,8 +16,7 @@ pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bo
         for k in 0..j {
             s -= a[(j, k)] * a[(j, k)];
         }
-        // `!(s > 0)` also rejects NaN.
-        if !(s > 0.0) || !s.is_finite() {
+        if !s.is_finite() || s <= 0.0 {
             return false;
         }
         let d = s.sqrt();

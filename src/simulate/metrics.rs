@@ -153,8 +153,8 @@ impl Accumulator {
         for (r, w) in self.robot.iter_mut().zip(&cl.work) {
             let vals = [w.tau.norm_squared(), w.z.norm_squared(), w.d.norm_squared()];
             if let Some(dt) = dt {
-                for k in 0..3 {
-                    r.integral[k] += 0.5 * dt * (r.prev[k] + vals[k]);
+                for ((acc, prev), v) in r.integral.iter_mut().zip(&r.prev).zip(&vals) {
+                    *acc += 0.5 * dt * (prev + v);
                 }
             }
             r.prev = vals;

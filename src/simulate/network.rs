@@ -138,7 +138,7 @@ impl Network {
                     what: "initial state".to_string(),
                 });
             }
-            if !(r.gamma > 0.0) || !r.gamma.is_finite() {
+            if !r.gamma.is_finite() || r.gamma <= 0.0 {
                 return Err(SimulateError::InvalidConfig {
                     what: format!("gamma of {}", r.name),
                     expected: "a positive finite number".to_string(),

@@ -4,6 +4,9 @@
 //! on problems with known solutions; both keep their stage buffers inside the
 //! integrator struct, so a step allocates nothing.
 
+// Index loops over several same-length stage buffers read best as written.
+#![allow(clippy::needless_range_loop)]
+
 use super::SimulateError;
 
 /// A first-order system `y' = f(t, y)`.
@@ -407,6 +410,9 @@ impl Dp5 {
     }
 }
 
+/// Callback of [`integrate_rk4`] and [`integrate_dp5`]: `(system, t, y)`.
+pub type Observer<'a, S> = dyn FnMut(&mut S, f64, &[f64]) -> Result<(), SimulateError> + 'a;
+
 /// Integrates `sys` from `t0` to `t1` with fixed-step RK4 of step `h` (the
 /// last step may be shorter), calling `observe(sys, t, y)` at `t0` and after
 /// every step. Returns the final state.
@@ -416,7 +422,7 @@ pub fn integrate_rk4<S: OdeSystem + ?Sized>(
     t1: f64,
     y0: &[f64],
     h: f64,
-    observe: &mut dyn FnMut(&mut S, f64, &[f64]) -> Result<(), SimulateError>,
+    observe: &mut Observer<'_, S>,
 ) -> Result<Vec<f64>, SimulateError> {
     let mut y = y0.to_vec();
     let mut rk = Rk4::new(y.len());
@@ -446,7 +452,7 @@ pub fn integrate_dp5<S: OdeSystem + ?Sized>(
     y0: &[f64],
     dt_out: f64,
     opts: Dp5Options,
-    observe: &mut dyn FnMut(&mut S, f64, &[f64]) -> Result<(), SimulateError>,
+    observe: &mut Observer<'_, S>,
 ) -> Result<(Vec<f64>, usize, usize), SimulateError> {
     let mut y = y0.to_vec();
     let mut buf = vec![0.0; y.len()];

@@ -142,7 +142,7 @@ impl GaussianZoh {
 
 impl Disturbance for GaussianZoh {
     fn eval(&self, t: f64, w: &mut [f64]) {
-        let k = if t <= 0.0 || !(self.hold > 0.0) {
+        let k = if t <= 0.0 || self.hold.is_nan() || self.hold <= 0.0 {
             0
         } else {
             (t / self.hold).floor() as u64
