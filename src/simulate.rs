@@ -223,8 +223,35 @@ impl Method {
     }
 }
 
-/// Default transient threshold on |e_i - e_j| (rad/s): see `docs/simulate.md`.
-pub const DEFAULT_TRANSIENT_THRESHOLD: f64 = 0.05;
+/// The band that ends a pair's transient: |e_i - e_j| <= max(relative *
+/// |e_i(0) - e_j(0)|, absolute). The initial synchronisation error does not
+/// depend on the controller, so both runs use the same band.
+///
+/// Default: 10% of the initial error, at least 0.01 rad/s. `relative = 0`
+/// gives a plain absolute threshold.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TransientBand {
+    /// Fraction of the pair's initial |e_i - e_j|.
+    pub relative: f64,
+    /// Floor of the band (rad/s).
+    pub absolute: f64,
+}
+
+impl Default for TransientBand {
+    fn default() -> Self {
+        TransientBand {
+            relative: 0.1,
+            absolute: 0.01,
+        }
+    }
+}
+
+impl TransientBand {
+    /// The band for a pair whose initial |e_i - e_j| is `initial`.
+    pub fn threshold(&self, initial: f64) -> f64 {
+        (self.relative * initial).max(self.absolute)
+    }
+}
 
 /// Settings of a simulation run.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -238,8 +265,8 @@ pub struct SimConfig {
     pub divergence_bound: f64,
     /// Report every pair of robots, not only neighbouring ones.
     pub all_pairs: bool,
-    /// Band for the transient time: |e_i - e_j| <= threshold (rad/s).
-    pub transient_threshold: f64,
+    /// Band that ends the transient of a pair.
+    pub transient: TransientBand,
     /// Keep every `every`-th grid sample for the trajectory sink (the final
     /// sample is always kept); 0 is treated as 1.
     pub every: usize,
@@ -252,7 +279,7 @@ impl Default for SimConfig {
             method: Method::Rk4 { dt: 1e-3 },
             divergence_bound: 1e6,
             all_pairs: false,
-            transient_threshold: DEFAULT_TRANSIENT_THRESHOLD,
+            transient: TransientBand::default(),
             every: 1,
         }
     }
@@ -280,12 +307,17 @@ impl SimConfig {
                 found: self.divergence_bound,
             });
         }
-        if self.transient_threshold.is_nan() || self.transient_threshold < 0.0 {
-            return Err(SimulateError::InvalidConfig {
-                what: "transient threshold".to_string(),
-                expected: "a non-negative number".to_string(),
-                found: self.transient_threshold,
-            });
+        for (what, v) in [
+            ("relative transient band", self.transient.relative),
+            ("absolute transient band", self.transient.absolute),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(SimulateError::InvalidConfig {
+                    what: what.to_string(),
+                    expected: "a non-negative finite number".to_string(),
+                    found: v,
+                });
+            }
         }
         if let Method::Dp5 { options, .. } = self.method {
             positive("rtol", options.rtol)?;
@@ -393,7 +425,7 @@ pub fn simulate(
     let names: Vec<String> = net.robots.iter().map(|r| r.name.clone()).collect();
     let gammas: Vec<f64> = net.robots.iter().map(|r| r.gamma).collect();
     let pairs = net.pairs(cfg.all_pairs);
-    let mut acc = Accumulator::new(pairs.clone(), net.robots.len(), cfg.transient_threshold);
+    let mut acc = Accumulator::new(pairs.clone(), net.robots.len(), cfg.transient);
     let mut buf = SampleBuf::new(net.robots.len(), n, pairs.len());
     let mut cl = ClosedLoop::new(net, controller);
     let mut y = cl.initial_state();

@@ -25,6 +25,8 @@ pub struct PairMetrics {
     /// last exit from the band, linearly interpolated between samples);
     /// `None` if it is outside the band at the final time.
     pub transient_time: Option<f64>,
+    /// The band used for `transient_time` (rad/s), see [`super::TransientBand`].
+    pub transient_band: f64,
 }
 
 /// Metrics of one robot in one run.
@@ -74,6 +76,7 @@ struct PairAcc {
     max: f64,
     above: bool,
     settle: f64,
+    threshold: f64,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -88,7 +91,7 @@ struct RobotAcc {
 #[derive(Debug, Clone)]
 pub(crate) struct Accumulator {
     pairs: Vec<(usize, usize)>,
-    threshold: f64,
+    band: super::TransientBand,
     t_prev: Option<f64>,
     t0: f64,
     pair: Vec<PairAcc>,
@@ -97,11 +100,11 @@ pub(crate) struct Accumulator {
 }
 
 impl Accumulator {
-    pub fn new(pairs: Vec<(usize, usize)>, robots: usize, threshold: f64) -> Self {
+    pub fn new(pairs: Vec<(usize, usize)>, robots: usize, band: super::TransientBand) -> Self {
         Accumulator {
             pair: vec![PairAcc::default(); pairs.len()],
             pairs,
-            threshold,
+            band,
             t_prev: None,
             t0: 0.0,
             robot: vec![RobotAcc::default(); robots],
@@ -127,13 +130,13 @@ impl Accumulator {
             match dt {
                 Some(dt) => {
                     p.integral += 0.5 * dt * (p.prev_sq + sq);
-                    if norm > self.threshold {
+                    if norm > p.threshold {
                         p.above = true;
                     } else if p.above {
                         // Last exit from the band: interpolate the crossing.
                         let tp = t - dt;
                         let frac = if p.prev_norm > norm {
-                            (p.prev_norm - self.threshold) / (p.prev_norm - norm)
+                            (p.prev_norm - p.threshold) / (p.prev_norm - norm)
                         } else {
                             1.0
                         };
@@ -142,7 +145,8 @@ impl Accumulator {
                     }
                 }
                 None => {
-                    p.above = norm > self.threshold;
+                    p.threshold = self.band.threshold(norm);
+                    p.above = norm > p.threshold;
                     p.settle = t;
                 }
             }
@@ -188,6 +192,7 @@ impl Accumulator {
                 max_sync_error: p.max,
                 final_sync_error: p.prev_norm,
                 transient_time: if p.above { None } else { Some(p.settle) },
+                transient_band: p.threshold,
             })
             .collect();
         let robots = self

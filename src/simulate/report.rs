@@ -23,6 +23,8 @@ pub struct PairComparison {
     pub transient_sync: Option<f64>,
     /// Transient time with the tracking controller alone (s).
     pub transient_tracking_only: Option<f64>,
+    /// The pair's transient band (rad/s).
+    pub transient_band: f64,
 }
 
 /// Both runs of a scenario, side by side.
@@ -40,8 +42,8 @@ pub struct Comparison {
     /// DP5 absolute tolerance (absent for RK4).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub atol: Option<f64>,
-    /// Transient band on |e_i - e_j| (rad/s).
-    pub transient_threshold: f64,
+    /// Transient band rule.
+    pub transient: super::TransientBand,
     /// Per pair, both controllers.
     pub pairs: Vec<PairComparison>,
     /// Full metrics of the tracking-only run.
@@ -69,6 +71,7 @@ impl Comparison {
                 },
                 transient_sync: s.transient_time,
                 transient_tracking_only: t.transient_time,
+                transient_band: t.transient_band,
             })
             .collect();
         let (rtol, atol) = match cfg.method {
@@ -81,7 +84,7 @@ impl Comparison {
             duration: cfg.duration,
             rtol,
             atol,
-            transient_threshold: cfg.transient_threshold,
+            transient: cfg.transient,
             pairs,
             tracking_only,
             synchronised,
@@ -119,24 +122,31 @@ impl Comparison {
             .max(5);
         let _ = writeln!(
             s,
-            "\nMSE of e_i - e_j ((rad/s)^2), transient band |e_i - e_j| <= {:.3} rad/s",
-            self.transient_threshold
+            "\nMSE of e_i - e_j ((rad/s)^2); transient: last exit from |e_i - e_j| <= max({:.3} |e_i(0) - e_j(0)|, {:.3} rad/s)",
+            self.transient.relative, self.transient.absolute
         );
         let _ = writeln!(
             s,
-            "{:<w$}  {:>14}  {:>14}  {:>11}  {:>13}  {:>13}",
-            "pair", "tracking-only", "synchronised", "improvement", "t_trans track", "t_trans sync"
+            "{:<w$}  {:>14}  {:>14}  {:>11}  {:>8}  {:>13}  {:>13}",
+            "pair",
+            "tracking-only",
+            "synchronised",
+            "improvement",
+            "band",
+            "t_trans track",
+            "t_trans sync"
         );
         for p in &self.pairs {
             let label = format!("{}-{}", p.a, p.b);
             let _ = writeln!(
                 s,
-                "{:<w$}  {:>14.4}  {:>14.4}  {:>11}  {:>13}  {:>13}",
+                "{:<w$}  {:>14.4}  {:>14.4}  {:>11}  {:>8.3}  {:>13}  {:>13}",
                 label,
                 p.mse_tracking_only,
                 p.mse_sync,
                 p.improvement
                     .map_or("-".to_string(), |v| format!("{:.2}%", 100.0 * v)),
+                p.transient_band,
                 fmt_opt(p.transient_tracking_only),
                 fmt_opt(p.transient_sync),
             );
