@@ -208,6 +208,9 @@ pub(crate) struct RobotWork {
     ah: DMatrix<f64>,
     bh: DMatrix<f64>,
     ch: DVector<f64>,
+    /// Scratch for A^ - A and B^ - B (differences first, so identical
+    /// models give d = 0 exactly).
+    dm: DMatrix<f64>,
 }
 
 impl RobotWork {
@@ -235,6 +238,7 @@ impl RobotWork {
             ah: m(),
             bh: m(),
             ch: v(),
+            dm: m(),
         }
     }
 }
@@ -339,13 +343,15 @@ impl<'a> ClosedLoop<'a> {
             }
             if outputs {
                 // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
-                w.d.copy_from(&w.w);
-                w.d += &w.ch;
-                w.d -= &w.c;
-                w.d.gemv(1.0, &w.ah, &w.qd, 1.0);
-                w.d.gemv(-1.0, &w.a, &w.qd, 1.0);
-                w.d.gemv(1.0, &w.bh, &w.q, 1.0);
-                w.d.gemv(-1.0, &w.b, &w.q, 1.0);
+                for k in 0..n {
+                    w.d[k] = w.w[k] + (w.ch[k] - w.c[k]);
+                }
+                w.dm.copy_from(&w.ah);
+                w.dm -= &w.a;
+                w.d.gemv(1.0, &w.dm, &w.qd, 1.0);
+                w.dm.copy_from(&w.bh);
+                w.dm -= &w.b;
+                w.d.gemv(1.0, &w.dm, &w.q, 1.0);
                 // z = H1 e + H2 sum_j (e_i - e_j) + J u, u = tau_s (eq. 7);
                 // note sum_j (e_i - e_j) = -diff.
                 w.z.gemv(1.0, &r.h1, &w.e, 0.0);
