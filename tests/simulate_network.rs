@@ -63,9 +63,11 @@ fn unstable_gain_diverges_with_robot_and_time() {
     net.robots[2].k = eye(-200.0);
     let r = simulate(&net, &short(4.0), Controller::TrackingOnly, None, None);
     match r {
-        Err(ref e @ SimulateError::Diverged {
-            ref robot, time, ..
-        }) => {
+        Err(
+            ref e @ SimulateError::Diverged {
+                ref robot, time, ..
+            },
+        ) => {
             assert_eq!(robot, "arm3");
             assert!(time > 0.0 && time < 4.0, "time {time}");
             assert_eq!(code(e), "sync::simulate::diverged");
@@ -125,7 +127,10 @@ fn invalid_inputs_are_errors_not_panics() {
     let mut net = good.clone();
     net.neighbours[1] = vec![0, 7];
     let e = simulate(&net, &short(0.1), Controller::Synchronised, None, None).err();
-    assert!(matches!(e, Some(SimulateError::Graph { neighbour: 7, .. })), "{e:?}");
+    assert!(
+        matches!(e, Some(SimulateError::Graph { neighbour: 7, .. })),
+        "{e:?}"
+    );
 
     let mut net = good.clone();
     net.neighbours[1] = vec![1];
@@ -138,9 +143,18 @@ fn invalid_inputs_are_errors_not_panics() {
     net.robots[0].ks = DMatrix::zeros(3, 3);
     let e = simulate(&net, &short(0.1), Controller::Synchronised, None, None).err();
     match e {
-        Some(ref err @ SimulateError::Dimension { expected: 2, found: 3, .. }) => {
+        Some(
+            ref err @ SimulateError::Dimension {
+                expected: 2,
+                found: 3,
+                ..
+            },
+        ) => {
             assert_eq!(code(err), "sync::simulate::dimension");
-            assert_eq!(err.to_string(), "wrong size of rows of Ks for arm1: expected 2, found 3");
+            assert_eq!(
+                err.to_string(),
+                "wrong size of rows of Ks for arm1: expected 2, found 3"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -204,7 +218,12 @@ fn sink_errors_stop_the_run() {
 fn noisy(seed: u64) -> Network {
     let mut net = paper_network(eye(1.5));
     for (i, r) in net.robots.iter_mut().enumerate() {
-        r.disturbance = Some(Arc::new(GaussianZoh::new(seed, i as u32, vec![2.0, 1.0], 0.01)));
+        r.disturbance = Some(Arc::new(GaussianZoh::new(
+            seed,
+            i as u32,
+            vec![2.0, 1.0],
+            0.01,
+        )));
     }
     net
 }

@@ -48,6 +48,26 @@ pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bo
     true
 }
 
+/// `y = alpha * m * x + beta * y` for a square or rectangular column-major
+/// `m` (`beta = 0` ignores the old `y`), written out for the small matrices of
+/// manipulator models; allocation-free.
+#[inline]
+pub fn gemv(y: &mut DVector<f64>, alpha: f64, m: &DMatrix<f64>, x: &DVector<f64>, beta: f64) {
+    let rows = m.nrows();
+    let ys = y.as_mut_slice();
+    if beta == 0.0 {
+        ys.fill(0.0);
+    } else if beta != 1.0 {
+        ys.iter_mut().for_each(|v| *v *= beta);
+    }
+    for (col, &xj) in m.as_slice().chunks_exact(rows).zip(x.as_slice()) {
+        let s = alpha * xj;
+        for (yi, mij) in ys.iter_mut().zip(col) {
+            *yi += mij * s;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,6 +80,20 @@ mod tests {
         let mut a = a0.clone();
         assert!(cholesky_solve_in_place(&mut a, &mut b));
         assert!((b - x).norm() < 1e-12);
+    }
+
+    #[test]
+    fn gemv_matches_nalgebra() {
+        let m = DMatrix::from_row_slice(2, 3, &[1.0, 2.0, 3.0, -4.0, 5.0, 0.5]);
+        let x = DVector::from_vec(vec![0.3, -1.0, 2.0]);
+        let y0 = DVector::from_vec(vec![7.0, f64::NAN]);
+        let mut y = y0.clone();
+        gemv(&mut y, 2.0, &m, &x, 0.0);
+        assert!((&y - 2.0 * &m * &x).norm() < 1e-14);
+        let mut z = DVector::from_vec(vec![1.0, 2.0]);
+        gemv(&mut z, -1.0, &m, &x, 0.5);
+        let want = DVector::from_vec(vec![0.5, 1.0]) - &m * &x;
+        assert!((z - want).norm() < 1e-14);
     }
 
     #[test]

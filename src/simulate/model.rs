@@ -7,7 +7,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::cholesky_solve_in_place;
+use super::linalg::{cholesky_solve_in_place, gemv};
 use super::ode::OdeSystem;
 use super::SimulateError;
 
@@ -165,7 +165,7 @@ impl OdeSystem for FreePlant<'_> {
         self.v.copy_from_slice(dx);
         // rhs = -B x' - C
         self.rhs.copy_from(&self.c);
-        self.rhs.gemv(-1.0, &self.b, &self.v, -1.0);
+        gemv(&mut self.rhs, -1.0, &self.b, &self.v, -1.0);
         if !cholesky_solve_in_place(&mut self.a, &mut self.rhs) {
             return Err(SimulateError::InertiaNotPositiveDefinite {
                 robot: "plant".to_string(),

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::cholesky_solve_in_place;
+use super::linalg::{cholesky_solve_in_place, gemv};
 use super::model::Manipulator;
 use super::ode::OdeSystem;
 use super::signal::{Disturbance, Reference};
@@ -305,9 +305,9 @@ impl<'a> ClosedLoop<'a> {
                 w.qd[k] = self.ddxr[k];
             }
             w.e.copy_from(&w.dxbar);
-            w.e.gemv(1.0, &r.beta, &w.xbar, 1.0);
-            w.q.gemv(-1.0, &r.beta, &w.xbar, 1.0);
-            w.qd.gemv(-1.0, &r.beta, &w.dxbar, 1.0);
+            gemv(&mut w.e, 1.0, &r.beta, &w.xbar, 1.0);
+            gemv(&mut w.q, -1.0, &r.beta, &w.xbar, 1.0);
+            gemv(&mut w.qd, -1.0, &r.beta, &w.dxbar, 1.0);
         }
         // Pass 2: sum_{j in N_i} (e_j - e_i) (eq. 11).
         for i in 0..self.work.len() {
@@ -324,7 +324,7 @@ impl<'a> ClosedLoop<'a> {
         for (i, (w, r)) in self.work.iter_mut().zip(&self.net.robots).enumerate() {
             let o = 2 * n * i;
             if self.sync {
-                w.ts.gemv(1.0, &r.ks, &w.diff, 0.0);
+                gemv(&mut w.ts, 1.0, &r.ks, &w.diff, 0.0);
             } else {
                 w.ts.fill(0.0);
             }
@@ -334,9 +334,9 @@ impl<'a> ClosedLoop<'a> {
             // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
             w.tau.copy_from(&w.ch);
             w.tau += &w.ts;
-            w.tau.gemv(1.0, &w.ah, &w.qd, 1.0);
-            w.tau.gemv(1.0, &w.bh, &w.q, 1.0);
-            w.tau.gemv(-1.0, &r.k, &w.e, 1.0);
+            gemv(&mut w.tau, 1.0, &w.ah, &w.qd, 1.0);
+            gemv(&mut w.tau, 1.0, &w.bh, &w.q, 1.0);
+            gemv(&mut w.tau, -1.0, &r.k, &w.e, 1.0);
             match &r.disturbance {
                 Some(d) => d.eval(t, w.w.as_mut_slice()),
                 None => w.w.fill(0.0),
@@ -348,21 +348,21 @@ impl<'a> ClosedLoop<'a> {
                 }
                 w.dm.copy_from(&w.ah);
                 w.dm -= &w.a;
-                w.d.gemv(1.0, &w.dm, &w.qd, 1.0);
+                gemv(&mut w.d, 1.0, &w.dm, &w.qd, 1.0);
                 w.dm.copy_from(&w.bh);
                 w.dm -= &w.b;
-                w.d.gemv(1.0, &w.dm, &w.q, 1.0);
+                gemv(&mut w.d, 1.0, &w.dm, &w.q, 1.0);
                 // z = H1 e + H2 sum_j (e_i - e_j) + J u, u = tau_s (eq. 7);
                 // note sum_j (e_i - e_j) = -diff.
-                w.z.gemv(1.0, &r.h1, &w.e, 0.0);
-                w.z.gemv(-1.0, &r.h2, &w.diff, 1.0);
-                w.z.gemv(1.0, &r.j, &w.ts, 1.0);
+                gemv(&mut w.z, 1.0, &r.h1, &w.e, 0.0);
+                gemv(&mut w.z, -1.0, &r.h2, &w.diff, 1.0);
+                gemv(&mut w.z, 1.0, &r.j, &w.ts, 1.0);
             }
             // A x'' = tau + w - B x' - C (eq. 1)
             w.rhs.copy_from(&w.tau);
             w.rhs += &w.w;
             w.rhs -= &w.c;
-            w.rhs.gemv(-1.0, &w.b, &w.dx, 1.0);
+            gemv(&mut w.rhs, -1.0, &w.b, &w.dx, 1.0);
             if !cholesky_solve_in_place(&mut w.a, &mut w.rhs) {
                 return Err(SimulateError::InertiaNotPositiveDefinite {
                     robot: r.name.clone(),
