@@ -278,3 +278,32 @@ fn all_pairs_on_request() {
     let r = simulate(&net, &c, Controller::Synchronised, None, None);
     assert_eq!(r.map(|m| m.pairs.len()).ok(), Some(3));
 }
+
+/// Eq. 10 bounds integral|z|^2 <= gamma^2 integral|d|^2 from zero initial
+/// storage. Starting every arm on the reference (e_i(0) = 0) with seeded
+/// noise, the observed ratio is measured well below gamma^2 = 0.5625 for
+/// every robot under both controllers (about 0.017 to 0.14 in this run).
+/// With the paper's initial angles the initial error dominates and the ratio
+/// is far above gamma^2 (see the table snapshot), as the bound allows.
+#[test]
+fn observed_gain_from_zero_initial_error_is_below_gamma_squared() {
+    let mut net = paper_network(eye(1.5));
+    let w = 2.0 * std::f64::consts::PI;
+    for (i, r) in net.robots.iter_mut().enumerate() {
+        r.x0 = vec![0.0, 0.0];
+        r.dx0 = vec![40f64.to_radians() * w, 20f64.to_radians() * w];
+        r.disturbance = Some(Arc::new(GaussianZoh::new(3, i as u32, vec![5.0, 5.0], 0.05)));
+    }
+    let c = match compare(&net, &short(4.0), None, None) {
+        Ok(c) => c,
+        Err(e) => panic!("{e}"),
+    };
+    for run in [&c.tracking_only, &c.synchronised] {
+        for r in &run.robots {
+            let ratio = r.ratio.unwrap_or(f64::INFINITY);
+            eprintln!("{:?} {}: ratio {ratio:.4}", run.controller, r.name);
+            assert!(ratio < r.gamma_sq, "{:?} {}: {ratio}", run.controller, r.name);
+        }
+    }
+    assert!(c.sync_improves_every_pair());
+}
