@@ -292,7 +292,12 @@ fn observed_gain_from_zero_initial_error_is_below_gamma_squared() {
     for (i, r) in net.robots.iter_mut().enumerate() {
         r.x0 = vec![0.0, 0.0];
         r.dx0 = vec![40f64.to_radians() * w, 20f64.to_radians() * w];
-        r.disturbance = Some(Arc::new(GaussianZoh::new(3, i as u32, vec![5.0, 5.0], 0.05)));
+        r.disturbance = Some(Arc::new(GaussianZoh::new(
+            3,
+            i as u32,
+            vec![5.0, 5.0],
+            0.05,
+        )));
     }
     let c = match compare(&net, &short(4.0), None, None) {
         Ok(c) => c,
@@ -302,7 +307,12 @@ fn observed_gain_from_zero_initial_error_is_below_gamma_squared() {
         for r in &run.robots {
             let ratio = r.ratio.unwrap_or(f64::INFINITY);
             eprintln!("{:?} {}: ratio {ratio:.4}", run.controller, r.name);
-            assert!(ratio < r.gamma_sq, "{:?} {}: {ratio}", run.controller, r.name);
+            assert!(
+                ratio < r.gamma_sq,
+                "{:?} {}: {ratio}",
+                run.controller,
+                r.name
+            );
         }
     }
     assert!(c.sync_improves_every_pair());
