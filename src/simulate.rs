@@ -42,7 +42,7 @@ pub use ode::{Dp5, Dp5Options, OdeSystem, Rk4};
 pub use plot::plot_svg;
 pub use report::{Comparison, PairComparison};
 pub use signal::{Disturbance, FnDisturbance, FnReference, GaussianZoh, Reference, SineReference};
-pub use sink::{CsvSink, MemorySink, Sample, Trajectory, TrajectorySink};
+pub use sink::{CsvSink, MemorySink, Sample, Tee, Trajectory, TrajectorySink};
 
 use metrics::Accumulator;
 

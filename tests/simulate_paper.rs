@@ -8,7 +8,7 @@ use nalgebra::DMatrix;
 use syncc::simulate::example::paper_network;
 use syncc::simulate::{
     compare, plot_svg, simulate, Comparison, Controller, CsvSink, Dp5Options, MemorySink, Method,
-    SimConfig,
+    SimConfig, Tee,
 };
 
 /// Ks = 1.5 I, inside the range NOTES §7 derives for H = h I (k in ~[0.7, 2.8]).
@@ -152,8 +152,17 @@ fn csv_sink_writes_header_and_decimated_rows() {
     let mut c = cfg(1e-3);
     c.every = 500;
     let mut sink = CsvSink::new(Vec::new());
-    let r = simulate(&net, &c, Controller::Synchronised, Some(&mut sink), None);
+    let mut mem = MemorySink::new();
+    let r = simulate(
+        &net,
+        &c,
+        Controller::Synchronised,
+        Some(&mut Tee(&mut sink, &mut mem)),
+        None,
+    );
     assert!(r.is_ok());
+    assert_eq!(mem.runs.len(), 1);
+    assert_eq!(mem.runs[0].t.len(), 9);
     let text = String::from_utf8(sink.into_inner()).unwrap_or_default();
     let lines: Vec<&str> = text.lines().collect();
     // Header + samples 0, 500, ..., 4000.

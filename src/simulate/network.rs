@@ -90,6 +90,14 @@ impl Network {
         if self.robots.is_empty() {
             return Err(SimulateError::EmptyNetwork);
         }
+        if n == 0 {
+            return Err(SimulateError::Dimension {
+                robot: "network".to_string(),
+                what: "reference joints".to_string(),
+                expected: 1,
+                found: 0,
+            });
+        }
         if self.neighbours.len() != self.robots.len() {
             return Err(SimulateError::Dimension {
                 robot: "network".to_string(),
@@ -364,6 +372,18 @@ impl<'a> ClosedLoop<'a> {
             w.rhs -= &w.c;
             gemv(&mut w.rhs, -1.0, &w.b, &w.dx, 1.0);
             if !cholesky_solve_in_place(&mut w.a, &mut w.rhs) {
+                // A stage state that already blew up is a divergence, not a
+                // modelling error.
+                let bad = w.x.iter().chain(w.dx.iter()).find(|v| !v.is_finite());
+                if let Some(&value) = bad {
+                    return Err(SimulateError::Diverged {
+                        robot: r.name.clone(),
+                        time: t,
+                        quantity: "state within a step".to_string(),
+                        value,
+                        bound: f64::INFINITY,
+                    });
+                }
                 return Err(SimulateError::InertiaNotPositiveDefinite {
                     robot: r.name.clone(),
                     time: t,

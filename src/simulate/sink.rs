@@ -171,3 +171,17 @@ impl TrajectorySink for MemorySink {
         Ok(())
     }
 }
+
+/// Sends every sample to two sinks (e.g. a [`CsvSink`] and a [`MemorySink`]
+/// for the plot); stops at the first error.
+pub struct Tee<'a>(
+    pub &'a mut dyn TrajectorySink,
+    pub &'a mut dyn TrajectorySink,
+);
+
+impl TrajectorySink for Tee<'_> {
+    fn sample(&mut self, s: &Sample<'_>) -> Result<(), String> {
+        self.0.sample(s)?;
+        self.1.sample(s)
+    }
+}
