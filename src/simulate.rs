@@ -371,7 +371,13 @@ impl SampleBuf {
             self.tau[r].copy_from_slice(w.tau.as_slice());
         }
         for (s, &(a, b)) in self.sync.iter_mut().zip(pairs) {
-            *s = (&cl.work[a].e - &cl.work[b].e).norm();
+            let (ea, eb) = (cl.work[a].e.as_slice(), cl.work[b].e.as_slice());
+            *s = ea
+                .iter()
+                .zip(eb)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt();
         }
         sink.sample(&Sample {
             controller,
