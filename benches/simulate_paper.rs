@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
 use syncc::simulate::example::paper_network;
-use syncc::simulate::{compare, simulate, Controller, Method, SimConfig};
+use syncc::simulate::{compare, simulate, Controller, Dp5Options, Method, SimConfig};
 
 fn bench(c: &mut Criterion) {
     let net = paper_network(DMatrix::from_diagonal_element(2, 2, 1.5));
@@ -27,6 +27,24 @@ fn bench(c: &mut Criterion) {
     g.bench_function("compare_parallel", |b| {
         b.iter(|| {
             assert!(compare(&net, &cfg, None, None).is_ok());
+        })
+    });
+    let dp5 = SimConfig {
+        method: Method::Dp5 {
+            output_dt: 1e-3,
+            options: Dp5Options {
+                rtol: 1e-6,
+                atol: 1e-6,
+                ..Dp5Options::default()
+            },
+        },
+        ..cfg
+    };
+    g.bench_function("two_runs_sequential_dp5_rtol1e-6", |b| {
+        b.iter(|| {
+            let a = simulate(&net, &dp5, Controller::TrackingOnly, None, None);
+            let s = simulate(&net, &dp5, Controller::Synchronised, None, None);
+            assert!(a.is_ok() && s.is_ok());
         })
     });
     g.finish();
