@@ -2,7 +2,7 @@
 //! MSE, the Fig. 1 claim (measured), the table snapshot, JSON, CSV and SVG
 //! outputs, determinism, progress.
 
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use nalgebra::DMatrix;
 use syncc::simulate::example::paper_network;
@@ -31,14 +31,26 @@ fn run(c: &SimConfig) -> Comparison {
     }
 }
 
+/// The 1 ms comparison, computed once for the tests that only read it.
+fn at_1ms() -> &'static Comparison {
+    static C: OnceLock<Comparison> = OnceLock::new();
+    C.get_or_init(|| run(&cfg(1e-3)))
+}
+
+/// The 0.5 ms comparison, computed once.
+fn at_05ms() -> &'static Comparison {
+    static C: OnceLock<Comparison> = OnceLock::new();
+    C.get_or_init(|| run(&cfg(5e-4)))
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
 #[test]
 fn mse_is_converged_in_the_step_size() {
-    let coarse = run(&cfg(1e-3));
-    let fine = run(&cfg(5e-4));
+    let coarse = at_1ms();
+    let fine = at_05ms();
     for (c, f) in coarse.pairs.iter().zip(&fine.pairs) {
         let (ds, dt) = (
             rel(c.mse_sync, f.mse_sync),
@@ -54,7 +66,7 @@ fn mse_is_converged_in_the_step_size() {
 
 #[test]
 fn dp5_agrees_with_rk4() {
-    let rk = run(&cfg(5e-4));
+    let rk = at_05ms();
     let dp = run(&SimConfig {
         method: Method::Dp5 {
             output_dt: 5e-4,
@@ -81,7 +93,7 @@ fn dp5_agrees_with_rk4() {
 /// improvements: 33.0%, 34.5%, 40.7% at dt = 1 ms; see the snapshot.)
 #[test]
 fn synchronising_controller_lowers_every_pair_mse() {
-    let c = run(&cfg(1e-3));
+    let c = at_1ms();
     for p in &c.pairs {
         eprintln!(
             "{}-{}: tracking-only {:.4}, synchronised {:.4}, improvement {:?}",
@@ -94,14 +106,14 @@ fn synchronising_controller_lowers_every_pair_mse() {
 
 #[test]
 fn table_snapshot() {
-    let c = run(&cfg(1e-3));
+    let c = at_1ms();
     insta::assert_snapshot!("paper_table", c.to_table());
 }
 
 #[test]
 fn json_has_the_documented_fields() {
-    let c = run(&cfg(1e-3));
-    let v = match serde_json::to_value(&c) {
+    let c = at_1ms();
+    let v = match serde_json::to_value(c) {
         Ok(v) => v,
         Err(e) => panic!("{e}"),
     };
@@ -119,7 +131,7 @@ fn json_has_the_documented_fields() {
         Ok(b) => b,
         Err(e) => panic!("{e}"),
     };
-    assert_eq!(back, c);
+    assert_eq!(&back, c);
 }
 
 #[test]
@@ -127,13 +139,13 @@ fn parallel_and_sequential_runs_agree_and_sinks_see_both_runs() {
     let net = paper_network(ks());
     let mut c = cfg(1e-3);
     c.every = 100;
-    let parallel = run(&c);
+    let parallel = at_1ms();
     let mut mem = MemorySink::new();
     let sequential = match compare(&net, &c, Some(&mut mem), None) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
-    assert_eq!(parallel, sequential);
+    assert_eq!(parallel, &sequential);
     assert_eq!(mem.runs.len(), 2);
     assert_eq!(mem.runs[0].controller, Controller::TrackingOnly);
     assert_eq!(mem.runs[1].controller, Controller::Synchronised);
