@@ -428,3 +428,63 @@ impl OdeSystem for ClosedLoop<'_> {
         self.evaluate(t, y, dy, false)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulate::example::paper_network;
+
+    /// The implemented eq. 2 + eq. 1 must reproduce the closed loop of eq. 4
+    /// with the computed d: A e' = -(B + K) e + d + tau_s, and z must equal
+    /// eq. 12's form H1 e + (H2 - J Ks) sum_j (e_i - e_j).
+    #[test]
+    fn closed_loop_matches_eq4_and_eq12() {
+        let mut net = paper_network(DMatrix::from_row_slice(2, 2, &[1.2, -0.3, 0.4, 1.7]));
+        net.robots[1].disturbance = Some(Arc::new(crate::simulate::FnDisturbance(
+            |t: f64, w: &mut [f64]| {
+                w[0] = 3.0 * t.sin();
+                w[1] = -1.5;
+            },
+        )));
+        let mut cl = ClosedLoop::new(&net, Controller::Synchronised);
+        let y: Vec<f64> = (0..cl.dim())
+            .map(|k| 0.3 * (k as f64 + 1.0).sin())
+            .collect();
+        let mut dy = vec![0.0; y.len()];
+        let t = 0.37;
+        assert!(cl.evaluate(t, &y, &mut dy, true).is_ok());
+        let n = 2;
+        let (mut xr, mut dxr, mut ddxr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        net.reference.eval(t, &mut xr, &mut dxr, &mut ddxr);
+        for (i, r) in net.robots.iter().enumerate() {
+            let w = &cl.work[i];
+            let o = 2 * n * i;
+            let xdd = DVector::from_column_slice(&dy[o + n..o + 2 * n]);
+            let dxbar = &w.dx - DVector::from_column_slice(&dxr);
+            let edot = &xdd - DVector::from_column_slice(&ddxr) + &r.beta * &dxbar;
+            let (mut a, mut b, mut c) = (
+                DMatrix::zeros(n, n),
+                DMatrix::zeros(n, n),
+                DVector::zeros(n),
+            );
+            r.plant
+                .eval(w.x.as_slice(), w.dx.as_slice(), &mut a, &mut b, &mut c);
+            let resid = &a * &edot + (&b + &r.k) * &w.e - &w.d - &w.ts;
+            assert!(
+                resid.norm() < 1e-9,
+                "robot {i}: eq. 4 residual {}",
+                resid.norm()
+            );
+            let mut sum = DVector::zeros(n);
+            for &j in &net.neighbours[i] {
+                sum += &w.e - &cl.work[j].e;
+            }
+            let z12 = &r.h1 * &w.e + (&r.h2 - &r.j * &r.ks) * &sum;
+            assert!((&w.z - z12).norm() < 1e-9, "robot {i}: z");
+            assert!(
+                (&w.ts - &r.ks * (-&sum)).norm() < 1e-12,
+                "robot {i}: eq. 11"
+            );
+        }
+    }
+}
