@@ -1,1 +1,46 @@
-//! (stage under construction: see the module's issue)
+//! The LMI stage: Theorem 2's linear matrix inequalities for each robot, as
+//! data ([`LmiProgram`]), their emission (text, JSON, SDPA sparse), their solve
+//! with Clarabel, syncc's own certificate (extreme eigenvalues with nalgebra),
+//! verification of given gains, and infeasibility explanations.
+//!
+//! Owns: `src/lmi.rs`, `src/lmi/**`. Inputs are plain numbers
+//! ([`RobotLmiInput`]); the front end and the polytope stage produce them.
+//!
+//! Two stages per robot (NOTES §4): stage 1 in H with (18) and (20) at every
+//! vertex; stage 2 in Ks with (19) for the robot's degree, H fixed from stage
+//! 1 (or given). Every LMI carries the margin eps (`<= -eps I` / `>= eps I`).
+//! See `docs/lmi-format.md` for the objectives, the margin semantics and the
+//! emitted formats.
+
+pub mod emit;
+pub mod error;
+pub mod input;
+pub mod program;
+pub mod run;
+pub mod solution;
+pub mod solve;
+pub mod standard;
+
+pub use emit::{
+    parse_sdpa, program_json, program_sdpa, program_text, stage_json, stage_sdpa, stage_text,
+};
+pub use error::LmiError;
+pub use input::{
+    Objective, RobotLmiInput, VertexInput, DEFAULT_GAIN_CAP, DEFAULT_MARGIN, DEFAULT_SLACK_CAP,
+    GAIN_BACKOFF, GAMMA_BACKOFF,
+};
+pub use program::{
+    build_stage1, build_stage2, Equation, GainBound, Gamma2, Lmi, LmiProgram, Sense, StageGoal,
+    StageProgram, Unknown, UnknownKind,
+};
+pub use run::{build_program, certify_stage, solve_all, solve_robot, SolveOptions};
+pub use solution::{
+    Infeasibility, InstanceWeight, LmiCheck, RobotSolution, SolverRun, Source, Status, Suggestion,
+};
+pub use standard::{standard_form, BlockKind, StandardForm, StdBlock};
+
+/// Make sure the pure-Rust BLAS/LAPACK provider is linked before Clarabel's
+/// SDP code (cones larger than 3) runs.
+pub(crate) fn link_lapack() {
+    // Hook for `crate::lapack_provider` (branch `lapack`); see solve.rs.
+}

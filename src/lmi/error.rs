@@ -1,0 +1,103 @@
+//! Errors of the LMI stage (`sync::lmi::...`).
+
+/// Everything that can go wrong while building, emitting, reading or solving
+/// the LMI program of Theorem 2. Variants carry data only.
+#[derive(Debug, Clone, PartialEq, thiserror::Error, miette::Diagnostic)]
+pub enum LmiError {
+    /// A matrix of the input has the wrong shape.
+    #[error("robot `{robot}`: {what} has the wrong shape: expected {expected}, found {found}")]
+    #[diagnostic(
+        code(sync::lmi::shape_mismatch),
+        help("give every weight and vertex matrix as an n x n matrix, n the number of joints")
+    )]
+    ShapeMismatch {
+        /// Robot name.
+        robot: String,
+        /// Which input (e.g. `K`, `vertex 3`).
+        what: String,
+        /// Expected shape, e.g. `2x2`.
+        expected: String,
+        /// Found shape.
+        found: String,
+    },
+    /// A number of the input is NaN or infinite.
+    #[error("robot `{robot}`: {what} is not finite: expected a finite number, found {value}")]
+    #[diagnostic(
+        code(sync::lmi::non_finite),
+        help("replace the NaN or infinite value by a finite number")
+    )]
+    NonFinite {
+        /// Robot name.
+        robot: String,
+        /// Which input.
+        what: String,
+        /// The offending value, formatted.
+        value: String,
+    },
+    /// A scalar setting is out of its range.
+    #[error("robot `{robot}`: {what} is out of range: expected {expected}, found {found}")]
+    #[diagnostic(
+        code(sync::lmi::out_of_range),
+        help("choose a value inside the stated range")
+    )]
+    OutOfRange {
+        /// Robot name.
+        robot: String,
+        /// Which setting (`gamma`, `margin`, `degree`, `n`).
+        what: String,
+        /// The allowed range.
+        expected: String,
+        /// The value found.
+        found: String,
+    },
+    /// The polytope has no vertices, so (20) would be vacuous.
+    #[error("robot `{robot}`: expected at least one polytope vertex, found none")]
+    #[diagnostic(
+        code(sync::lmi::no_vertices),
+        help("pass the vertex matrices D_v of the inertia polytope")
+    )]
+    NoVertices {
+        /// Robot name.
+        robot: String,
+    },
+    /// Clarabel refused the problem data (dimension or settings check).
+    #[error("robot `{robot}`, stage {stage}: the solver refused the problem: {message}")]
+    #[diagnostic(
+        code(sync::lmi::solver_setup),
+        help("report this as a bug in syncc, with the emitted SDPA file")
+    )]
+    SolverSetup {
+        /// Robot name.
+        robot: String,
+        /// Stage number (1 or 2).
+        stage: u8,
+        /// Clarabel's message.
+        message: String,
+    },
+    /// The symmetric eigenvalue iteration did not converge.
+    #[error("robot `{robot}`: eigenvalues of LMI {label} did not converge")]
+    #[diagnostic(
+        code(sync::lmi::eigen),
+        help("check the inputs for extreme magnitudes; rescale them")
+    )]
+    Eigen {
+        /// Robot name.
+        robot: String,
+        /// The instance label.
+        label: String,
+    },
+    /// SDPA text could not be read back.
+    #[error("sdpa line {line}: expected {expected}, found `{found}`")]
+    #[diagnostic(
+        code(sync::lmi::sdpa_parse),
+        help("pass text written by syncc's SDPA emitter (sparse .dat-s format)")
+    )]
+    SdpaParse {
+        /// 1-based line number.
+        line: usize,
+        /// What was expected.
+        expected: String,
+        /// What was found.
+        found: String,
+    },
+}

@@ -1,0 +1,267 @@
+//! Plain-number inputs of the LMI stage: one [`RobotLmiInput`] per robot.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use super::error::LmiError;
+
+/// What the solver is asked to optimise (NOTES §4: the paper gives none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// Plain feasibility. Both stages maximise a common slack `t` (capped at
+    /// [`RobotLmiInput::slack_cap`]) so the returned point is well inside the
+    /// feasible set rather than an arbitrary boundary point.
+    #[default]
+    Feasible,
+    /// Stage 1 minimises `gamma2 = gamma^2` in (18), then re-solves at
+    /// `gamma2 * (1 + GAMMA_BACKOFF)` for an interior H. Stage 2 as `Feasible`.
+    MinGamma,
+    /// Stage 2 maximises `s` with `(Ks + Ks')/2 - s I >= 0` and (19), `s` capped
+    /// at [`RobotLmiInput::gain_cap`]; then re-solves at `s* - GAIN_BACKOFF * max(1, |s*|)`
+    /// maximising the slack. Stage 1 as `Feasible`.
+    MaxSyncGain,
+}
+
+impl Objective {
+    /// Stable lower-case name (`feasible`, `min_gamma`, `max_sync_gain`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Feasible => "feasible",
+            Objective::MinGamma => "min_gamma",
+            Objective::MaxSyncGain => "max_sync_gain",
+        }
+    }
+}
+
+/// One vertex of the inertia polytope: the matrix `D_v` of (20) and the values
+/// of the uncertain quantities ("atoms") at that corner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VertexInput {
+    /// Vertex index as numbered by the polytope stage (reported back verbatim).
+    pub index: usize,
+    /// Values of the atoms at this vertex, in the polytope stage's order.
+    pub atom_values: Vec<(String, f64)>,
+    /// The vertex matrix `D_v` (n x n).
+    pub d: DMatrix<f64>,
+}
+
+/// Everything Theorem 2 needs for one robot, as plain numbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotLmiInput {
+    /// Robot name (used in labels and reports only; not part of the cache key).
+    pub name: String,
+    /// Number of joints.
+    pub n: usize,
+    /// Attenuation level gamma of (18) (ignored as a value under `MinGamma`).
+    pub gamma: f64,
+    /// Tracking gain K (n x n).
+    pub k: DMatrix<f64>,
+    /// Weight H1 (n x n).
+    pub h1: DMatrix<f64>,
+    /// Weight H2 (n x n).
+    pub h2: DMatrix<f64>,
+    /// Weight J (n x n).
+    pub j: DMatrix<f64>,
+    /// Number of neighbours N_i in the communication graph (>= 1).
+    pub degree: usize,
+    /// Polytope vertices for (20).
+    pub vertices: Vec<VertexInput>,
+    /// Margin eps >= 0: every LMI is imposed as `<= -eps I` or `>= eps I`.
+    pub margin: f64,
+    /// Objective.
+    pub objective: Objective,
+    /// Upper bound on the slack `t` maximised under `Feasible` (> 0).
+    pub slack_cap: f64,
+    /// Upper bound on `s` under `MaxSyncGain` (> 0).
+    pub gain_cap: f64,
+    /// Given H to verify instead of synthesising (verification mode).
+    pub fixed_h: Option<DMatrix<f64>>,
+    /// Given Ks to verify instead of synthesising (verification mode).
+    pub fixed_ks: Option<DMatrix<f64>>,
+}
+
+/// Default margin eps used by the tests and suggested to the front end.
+pub const DEFAULT_MARGIN: f64 = 1e-6;
+/// Default cap on the slack `t`.
+pub const DEFAULT_SLACK_CAP: f64 = 1.0;
+/// Default cap on `s` (smallest eigenvalue of the symmetric part of Ks).
+pub const DEFAULT_GAIN_CAP: f64 = 1e3;
+/// Relative back-off of gamma^2 after its minimisation.
+pub const GAMMA_BACKOFF: f64 = 1e-3;
+/// Back-off of `s` after its maximisation (scaled by `max(1, |s*|)`).
+pub const GAIN_BACKOFF: f64 = 1e-3;
+
+impl RobotLmiInput {
+    /// An input with the default margin, caps and objective and no fixed gains.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        name: impl Into<String>,
+        gamma: f64,
+        k: DMatrix<f64>,
+        h1: DMatrix<f64>,
+        h2: DMatrix<f64>,
+        j: DMatrix<f64>,
+        degree: usize,
+        vertices: Vec<VertexInput>,
+    ) -> Self {
+        RobotLmiInput {
+            name: name.into(),
+            n: k.nrows(),
+            gamma,
+            k,
+            h1,
+            h2,
+            j,
+            degree,
+            vertices,
+            margin: DEFAULT_MARGIN,
+            objective: Objective::Feasible,
+            slack_cap: DEFAULT_SLACK_CAP,
+            gain_cap: DEFAULT_GAIN_CAP,
+            fixed_h: None,
+            fixed_ks: None,
+        }
+    }
+
+    /// Check shapes, finiteness and ranges.
+    pub fn validate(&self) -> Result<(), LmiError> {
+        let robot = || self.name.clone();
+        if self.n == 0 {
+            return Err(LmiError::OutOfRange {
+                robot: robot(),
+                what: "n".into(),
+                expected: ">= 1".into(),
+                found: "0".into(),
+            });
+        }
+        if self.degree == 0 {
+            return Err(LmiError::OutOfRange {
+                robot: robot(),
+                what: "degree".into(),
+                expected: ">= 1 (a robot needs a neighbour for (19))".into(),
+                found: "0".into(),
+            });
+        }
+        let scalar = |what: &str, v: f64, ok: bool, expected: &str| -> Result<(), LmiError> {
+            if !v.is_finite() {
+                return Err(LmiError::NonFinite {
+                    robot: robot(),
+                    what: what.into(),
+                    value: format!("{v}"),
+                });
+            }
+            if !ok {
+                return Err(LmiError::OutOfRange {
+                    robot: robot(),
+                    what: what.into(),
+                    expected: expected.into(),
+                    found: format!("{v}"),
+                });
+            }
+            Ok(())
+        };
+        scalar("gamma", self.gamma, self.gamma > 0.0, "> 0")?;
+        scalar("margin", self.margin, self.margin >= 0.0, ">= 0")?;
+        scalar("slack_cap", self.slack_cap, self.slack_cap > 0.0, "> 0")?;
+        scalar("gain_cap", self.gain_cap, self.gain_cap > 0.0, "> 0")?;
+        let n = self.n;
+        let mut mats: Vec<(String, &DMatrix<f64>)> = vec![
+            ("K".into(), &self.k),
+            ("H1".into(), &self.h1),
+            ("H2".into(), &self.h2),
+            ("J".into(), &self.j),
+        ];
+        if let Some(h) = &self.fixed_h {
+            mats.push(("fixed H".into(), h));
+        }
+        if let Some(ks) = &self.fixed_ks {
+            mats.push(("fixed Ks".into(), ks));
+        }
+        for v in &self.vertices {
+            mats.push((format!("vertex {} matrix D", v.index), &v.d));
+        }
+        for (what, m) in mats {
+            if m.nrows() != n || m.ncols() != n {
+                return Err(LmiError::ShapeMismatch {
+                    robot: robot(),
+                    what,
+                    expected: format!("{n}x{n}"),
+                    found: format!("{}x{}", m.nrows(), m.ncols()),
+                });
+            }
+            if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+                return Err(LmiError::NonFinite {
+                    robot: robot(),
+                    what,
+                    value: format!("{v}"),
+                });
+            }
+        }
+        if self.vertices.is_empty() {
+            return Err(LmiError::NoVertices { robot: robot() });
+        }
+        for v in &self.vertices {
+            for (atom, val) in &v.atom_values {
+                scalar(&format!("vertex {} atom {atom}", v.index), *val, true, "")?;
+            }
+        }
+        if let Some(h) = &self.fixed_h {
+            let asym = (h - h.transpose()).amax();
+            if asym > 0.0 {
+                return Err(LmiError::ShapeMismatch {
+                    robot: robot(),
+                    what: "fixed H".into(),
+                    expected: "a symmetric matrix".into(),
+                    found: format!("asymmetry {asym:.3e}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Canonical key of everything that determines the solution (the name is
+    /// excluded): robots with equal keys are solved once.
+    pub fn cache_key(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let mat = |s: &mut String, m: &DMatrix<f64>| {
+            let _ = write!(s, "{}x{}:", m.nrows(), m.ncols());
+            for v in m.iter() {
+                let _ = write!(s, "{:016x},", v.to_bits());
+            }
+            s.push(';');
+        };
+        let _ = write!(
+            s,
+            "n={};g={:016x};deg={};eps={:016x};obj={};tc={:016x};gc={:016x};",
+            self.n,
+            self.gamma.to_bits(),
+            self.degree,
+            self.margin.to_bits(),
+            self.objective.name(),
+            self.slack_cap.to_bits(),
+            self.gain_cap.to_bits()
+        );
+        for m in [&self.k, &self.h1, &self.h2, &self.j] {
+            mat(&mut s, m);
+        }
+        for v in &self.vertices {
+            let _ = write!(s, "v{}[", v.index);
+            for (a, x) in &v.atom_values {
+                let _ = write!(s, "{a}={:016x},", x.to_bits());
+            }
+            s.push(']');
+            mat(&mut s, &v.d);
+        }
+        s.push_str("fh:");
+        if let Some(h) = &self.fixed_h {
+            mat(&mut s, h);
+        }
+        s.push_str("fk:");
+        if let Some(k) = &self.fixed_ks {
+            mat(&mut s, k);
+        }
+        s
+    }
+}

@@ -1,0 +1,613 @@
+//! The LMI program of Theorem 2 as data: affine symmetric matrix functions
+//! `F(x) = F0 + sum_k x_k F_k` with a sense and a margin, over named unknowns.
+
+use nalgebra::DMatrix;
+
+use super::input::RobotLmiInput;
+
+/// Which side of zero an LMI asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sense {
+    /// `F(x) <= -eps I` (negative semidefinite with margin eps).
+    Le,
+    /// `F(x) >= eps I` (positive semidefinite with margin eps; strict `> 0`
+    /// of the paper read with margin eps).
+    Ge,
+}
+
+impl Sense {
+    /// `"<="` or `">="`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Sense::Le => "<=",
+            Sense::Ge => ">=",
+        }
+    }
+}
+
+/// Which equation an LMI instance comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Equation {
+    /// (18): the H-infinity condition in H (and gamma^2).
+    E18,
+    /// (19): the synchronisation condition in Ks.
+    E19,
+    /// (20): `H D_v + (H D_v)' > 0` at a polytope vertex.
+    E20,
+    /// Auxiliary `(Ks + Ks')/2 - s I >= 0` of the `max_sync_gain` objective
+    /// (not part of Theorem 2; not certified).
+    Gain,
+}
+
+impl Equation {
+    /// `"18"`, `"19"`, `"20"` or `"gain"`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Equation::E18 => "18",
+            Equation::E19 => "19",
+            Equation::E20 => "20",
+            Equation::Gain => "gain",
+        }
+    }
+}
+
+/// What an unknown stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnknownKind {
+    /// Entry (i, j), 0-based, i <= j, of the symmetric H (both (i,j) and (j,i)).
+    H(usize, usize),
+    /// Entry (i, j), 0-based, of the full Ks.
+    Ks(usize, usize),
+    /// gamma^2 of (18) under `min_gamma`.
+    Gamma2,
+    /// The common slack `t` maximised for an interior point.
+    Slack,
+    /// The bound `s` on the smallest eigenvalue of (Ks + Ks')/2.
+    Gain,
+}
+
+/// A named scalar unknown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unknown {
+    /// Display name, 1-based: `H[1,2]`, `Ks[2,1]`, `gamma2`, `t`, `s`.
+    pub name: String,
+    /// Meaning.
+    pub kind: UnknownKind,
+}
+
+/// One LMI instance `F(x) = F0 + sum_k x_k F_k`, sense and margin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lmi {
+    /// Equation it instantiates.
+    pub eq: Equation,
+    /// Polytope vertex index (for (20)), else `None`.
+    pub vertex: Option<usize>,
+    /// Atom values at that vertex (empty otherwise).
+    pub atom_values: Vec<(String, f64)>,
+    /// Block structure: `blocks x blocks` blocks of size `block_size`.
+    pub blocks: usize,
+    /// Size of one block.
+    pub block_size: usize,
+    /// Sense.
+    pub sense: Sense,
+    /// Margin eps of this instance (`<= -eps I` / `>= eps I`).
+    pub margin: f64,
+    /// Constant term F0 (symmetric).
+    pub f0: DMatrix<f64>,
+    /// Nonzero coefficients `(unknown index, F_k)`, ascending by index.
+    pub coeffs: Vec<(usize, DMatrix<f64>)>,
+}
+
+impl Lmi {
+    /// Matrix size.
+    pub fn size(&self) -> usize {
+        self.f0.nrows()
+    }
+
+    /// Human label, e.g. `(20) vertex 3` or `(18)`.
+    pub fn label(&self) -> String {
+        match self.vertex {
+            Some(v) => format!("({}) vertex {v}", self.eq.label()),
+            None => format!("({})", self.eq.label()),
+        }
+    }
+
+    /// `F(x)` at `x` (one value per stage unknown); unknowns whose index is in
+    /// `zeroed` are taken as 0 (used to drop the slack for the certificate).
+    pub fn evaluate(&self, x: &[f64], zeroed: &[usize]) -> DMatrix<f64> {
+        let mut f = self.f0.clone();
+        for (k, fk) in &self.coeffs {
+            if zeroed.contains(k) {
+                continue;
+            }
+            let xk = x.get(*k).copied().unwrap_or(0.0);
+            f += fk * xk;
+        }
+        f
+    }
+}
+
+/// The optimisation goal of one stage program.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StageGoal {
+    /// Maximise the slack `t`, `t <= cap`.
+    MaxSlack {
+        /// Cap on t.
+        cap: f64,
+    },
+    /// Minimise gamma^2.
+    MinGamma2,
+    /// Maximise `s`, `s <= cap`.
+    MaxGain {
+        /// Cap on s.
+        cap: f64,
+    },
+    /// No objective: check only (verification mode; never sent to a solver).
+    None,
+}
+
+impl StageGoal {
+    /// Text description used by the emitters.
+    pub fn describe(self) -> String {
+        match self {
+            StageGoal::MaxSlack { cap } => format!("maximise t subject to t <= {cap:.6e}"),
+            StageGoal::MinGamma2 => "minimise gamma2".into(),
+            StageGoal::MaxGain { cap } => format!("maximise s subject to s <= {cap:.6e}"),
+            StageGoal::None => "none (verification)".into(),
+        }
+    }
+}
+
+/// One stage of one robot's program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageProgram {
+    /// Robot name.
+    pub robot: String,
+    /// 1 (unknown H) or 2 (unknown Ks, H fixed).
+    pub stage: u8,
+    /// Unknowns, in column order.
+    pub unknowns: Vec<Unknown>,
+    /// LMI instances.
+    pub lmis: Vec<Lmi>,
+    /// Goal.
+    pub goal: StageGoal,
+    /// Fixed data shown in the emission (e.g. `gamma2`, `H`), in order.
+    pub fixed: Vec<(String, DMatrix<f64>)>,
+}
+
+impl StageProgram {
+    /// Index of the unknown of a kind, if present.
+    pub fn unknown_index(&self, kind: UnknownKind) -> Option<usize> {
+        self.unknowns.iter().position(|u| u.kind == kind)
+    }
+
+    /// Objective vector `c` of `minimise c'x`.
+    pub fn objective_vector(&self) -> Vec<f64> {
+        let mut c = vec![0.0; self.unknowns.len()];
+        let target = match self.goal {
+            StageGoal::MaxSlack { .. } => self.unknown_index(UnknownKind::Slack).map(|i| (i, -1.0)),
+            StageGoal::MinGamma2 => self.unknown_index(UnknownKind::Gamma2).map(|i| (i, 1.0)),
+            StageGoal::MaxGain { .. } => self.unknown_index(UnknownKind::Gain).map(|i| (i, -1.0)),
+            StageGoal::None => None,
+        };
+        if let Some((i, v)) = target {
+            c[i] = v;
+        }
+        c
+    }
+
+    /// Upper bounds `x_k <= cap` of the goal.
+    pub fn upper_bounds(&self) -> Vec<(usize, f64)> {
+        match self.goal {
+            StageGoal::MaxSlack { cap } => self
+                .unknown_index(UnknownKind::Slack)
+                .map(|i| vec![(i, cap)])
+                .unwrap_or_default(),
+            StageGoal::MaxGain { cap } => self
+                .unknown_index(UnknownKind::Gain)
+                .map(|i| vec![(i, cap)])
+                .unwrap_or_default(),
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// Both stages of one robot. Stage 2 needs H: it is `None` when stage 1 found
+/// no H to fix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LmiProgram {
+    /// Robot name.
+    pub robot: String,
+    /// Stage 1 (unknown H).
+    pub stage1: StageProgram,
+    /// Stage 2 (unknown Ks), built with the H stated in its `fixed` list.
+    pub stage2: Option<StageProgram>,
+}
+
+/// How gamma^2 enters (18).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Gamma2 {
+    /// A given value.
+    Fixed(f64),
+    /// An unknown of the stage.
+    Unknown,
+}
+
+/// How the gain bound `s` enters stage 2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GainBound {
+    /// No gain LMI.
+    Absent,
+    /// `s` is an unknown, maximised.
+    Unknown,
+    /// `(Ks + Ks')/2 >= s I` with a given `s`.
+    Fixed(f64),
+}
+
+fn unit(n: usize, i: usize, j: usize) -> DMatrix<f64> {
+    let mut e = DMatrix::zeros(n, n);
+    e[(i, j)] = 1.0;
+    e
+}
+
+fn sym_unit(n: usize, i: usize, j: usize) -> DMatrix<f64> {
+    let mut e = DMatrix::zeros(n, n);
+    e[(i, j)] = 1.0;
+    e[(j, i)] = 1.0;
+    e
+}
+
+/// Assemble a block matrix from `b x b` blocks of size `n` (row-major list).
+fn assemble(n: usize, b: usize, blocks: &[DMatrix<f64>]) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(n * b, n * b);
+    for (idx, blk) in blocks.iter().enumerate() {
+        let (r, c) = (idx / b, idx % b);
+        m.view_mut((r * n, c * n), (n, n)).copy_from(blk);
+    }
+    m
+}
+
+fn symmetrise(m: DMatrix<f64>) -> DMatrix<f64> {
+    (&m + m.transpose()) * 0.5
+}
+
+/// Stage 1 (unknown H): (18) once and (20) at every vertex. `slack` adds the
+/// unknown `t` (coefficient `+I` in `<=` LMIs, `-I` in `>=` LMIs).
+pub fn build_stage1(input: &RobotLmiInput, gamma2: Gamma2, slack: bool) -> StageProgram {
+    let n = input.n;
+    let mut unknowns = Vec::new();
+    for i in 0..n {
+        for j in i..n {
+            unknowns.push(Unknown {
+                name: format!("H[{},{}]", i + 1, j + 1),
+                kind: UnknownKind::H(i, j),
+            });
+        }
+    }
+    let nh = unknowns.len();
+    if gamma2 == Gamma2::Unknown {
+        unknowns.push(Unknown {
+            name: "gamma2".into(),
+            kind: UnknownKind::Gamma2,
+        });
+    }
+    let slack_idx = if slack {
+        unknowns.push(Unknown {
+            name: "t".into(),
+            kind: UnknownKind::Slack,
+        });
+        Some(unknowns.len() - 1)
+    } else {
+        None
+    };
+    let z = DMatrix::<f64>::zeros(n, n);
+    let id = DMatrix::<f64>::identity(n, n);
+    let eps = input.margin;
+
+    // (18): [ -(H K + (H K)')  H  H1' ; H  -gamma^2 I  0 ; H1  0  -I ] <= 0
+    let g2 = match gamma2 {
+        Gamma2::Fixed(g) => g,
+        Gamma2::Unknown => 0.0,
+    };
+    let f0_18 = assemble(
+        n,
+        3,
+        &[
+            z.clone(),
+            z.clone(),
+            input.h1.transpose(),
+            z.clone(),
+            -&id * g2,
+            z.clone(),
+            input.h1.clone(),
+            z.clone(),
+            -&id,
+        ],
+    );
+    let mut c18 = Vec::new();
+    for (k, u) in unknowns.iter().enumerate().take(nh) {
+        if let UnknownKind::H(i, j) = u.kind {
+            let e = sym_unit(n, i, j);
+            let hk = &e * &input.k;
+            let top = -(&hk + hk.transpose());
+            let blk = assemble(
+                n,
+                3,
+                &[
+                    top,
+                    e.clone(),
+                    z.clone(),
+                    e,
+                    z.clone(),
+                    z.clone(),
+                    z.clone(),
+                    z.clone(),
+                    z.clone(),
+                ],
+            );
+            c18.push((k, blk));
+        }
+    }
+    if gamma2 == Gamma2::Unknown {
+        let blk = assemble(
+            n,
+            3,
+            &[
+                z.clone(),
+                z.clone(),
+                z.clone(),
+                z.clone(),
+                -&id,
+                z.clone(),
+                z.clone(),
+                z.clone(),
+                z.clone(),
+            ],
+        );
+        c18.push((nh, blk));
+    }
+    if let Some(t) = slack_idx {
+        c18.push((t, DMatrix::identity(3 * n, 3 * n)));
+    }
+    let mut lmis = vec![Lmi {
+        eq: Equation::E18,
+        vertex: None,
+        atom_values: Vec::new(),
+        blocks: 3,
+        block_size: n,
+        sense: Sense::Le,
+        margin: eps,
+        f0: symmetrise(f0_18),
+        coeffs: c18,
+    }];
+
+    // (20): H D_v + (H D_v)' >= eps I
+    for v in &input.vertices {
+        let mut coeffs = Vec::new();
+        for (k, u) in unknowns.iter().enumerate().take(nh) {
+            if let UnknownKind::H(i, j) = u.kind {
+                let hd = sym_unit(n, i, j) * &v.d;
+                coeffs.push((k, &hd + hd.transpose()));
+            }
+        }
+        if let Some(t) = slack_idx {
+            coeffs.push((t, -&id));
+        }
+        lmis.push(Lmi {
+            eq: Equation::E20,
+            vertex: Some(v.index),
+            atom_values: v.atom_values.clone(),
+            blocks: 1,
+            block_size: n,
+            sense: Sense::Ge,
+            margin: eps,
+            f0: z.clone(),
+            coeffs,
+        });
+    }
+    let mut fixed = Vec::new();
+    if let Gamma2::Fixed(g) = gamma2 {
+        fixed.push(("gamma2".to_string(), DMatrix::from_element(1, 1, g)));
+    }
+    let goal = if slack {
+        StageGoal::MaxSlack {
+            cap: input.slack_cap,
+        }
+    } else if gamma2 == Gamma2::Unknown {
+        StageGoal::MinGamma2
+    } else {
+        StageGoal::None
+    };
+    StageProgram {
+        robot: input.name.clone(),
+        stage: 1,
+        unknowns,
+        lmis,
+        goal,
+        fixed,
+    }
+}
+
+/// Stage 2 (unknown Ks, H fixed): (19) for the robot's degree, and the gain
+/// LMI of `max_sync_gain` when asked.
+pub fn build_stage2(
+    input: &RobotLmiInput,
+    h: &DMatrix<f64>,
+    gain: GainBound,
+    slack: bool,
+) -> StageProgram {
+    let n = input.n;
+    let nn = input.degree;
+    let mut unknowns = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            unknowns.push(Unknown {
+                name: format!("Ks[{},{}]", i + 1, j + 1),
+                kind: UnknownKind::Ks(i, j),
+            });
+        }
+    }
+    let nk = unknowns.len();
+    if gain == GainBound::Unknown {
+        unknowns.push(Unknown {
+            name: "s".into(),
+            kind: UnknownKind::Gain,
+        });
+    }
+    let slack_idx = if slack {
+        unknowns.push(Unknown {
+            name: "t".into(),
+            kind: UnknownKind::Slack,
+        });
+        Some(unknowns.len() - 1)
+    } else {
+        None
+    };
+    let eps = input.margin;
+    let id = DMatrix::<f64>::identity(n, n);
+    let size = (nn + 1) * n;
+
+    // (19) with S = H1'H2 + (H1'H2)' - H1'J Ks - (H1'J Ks)' - H Ks - (H Ks)',
+    // T = H2 - J Ks: [ I_N (x) S , 1_N (x) T' ; 1_N' (x) T , -I ] <= 0.
+    let place = |s: &DMatrix<f64>, t: &DMatrix<f64>, corner: &DMatrix<f64>| {
+        let mut m = DMatrix::zeros(size, size);
+        for a in 0..nn {
+            m.view_mut((a * n, a * n), (n, n)).copy_from(s);
+            m.view_mut((a * n, nn * n), (n, n))
+                .copy_from(&t.transpose());
+            m.view_mut((nn * n, a * n), (n, n)).copy_from(t);
+        }
+        m.view_mut((nn * n, nn * n), (n, n)).copy_from(corner);
+        m
+    };
+    let h1th2 = input.h1.transpose() * &input.h2;
+    let s0 = &h1th2 + h1th2.transpose();
+    let f0 = place(&s0, &input.h2, &(-&id));
+    let h1tj = input.h1.transpose() * &input.j;
+    let zc = DMatrix::<f64>::zeros(n, n);
+    let mut coeffs = Vec::new();
+    for (k, u) in unknowns.iter().enumerate().take(nk) {
+        if let UnknownKind::Ks(i, j) = u.kind {
+            let e = unit(n, i, j);
+            let a = &h1tj * &e + h * &e;
+            let se = -(&a + a.transpose());
+            let te = -(&input.j * &e);
+            coeffs.push((k, place(&se, &te, &zc)));
+        }
+    }
+    if let Some(t) = slack_idx {
+        coeffs.push((t, DMatrix::identity(size, size)));
+    }
+    let mut lmis = vec![Lmi {
+        eq: Equation::E19,
+        vertex: None,
+        atom_values: Vec::new(),
+        blocks: nn + 1,
+        block_size: n,
+        sense: Sense::Le,
+        margin: eps,
+        f0: symmetrise(f0),
+        coeffs,
+    }];
+    // Gain LMI: (Ks + Ks')/2 - s I >= 0 (margin 0: a definition, not a
+    // strictness requirement).
+    if gain != GainBound::Absent {
+        let mut coeffs = Vec::new();
+        for (k, u) in unknowns.iter().enumerate().take(nk) {
+            if let UnknownKind::Ks(i, j) = u.kind {
+                let e = unit(n, i, j);
+                coeffs.push((k, (&e + e.transpose()) * 0.5));
+            }
+        }
+        let f0 = match gain {
+            GainBound::Fixed(s) => -&id * s,
+            _ => {
+                coeffs.push((nk, -&id));
+                DMatrix::zeros(n, n)
+            }
+        };
+        lmis.push(Lmi {
+            eq: Equation::Gain,
+            vertex: None,
+            atom_values: Vec::new(),
+            blocks: 1,
+            block_size: n,
+            sense: Sense::Ge,
+            margin: 0.0,
+            f0,
+            coeffs,
+        });
+    }
+    let mut fixed = vec![("H".to_string(), h.clone())];
+    if let GainBound::Fixed(s) = gain {
+        fixed.push(("s".to_string(), DMatrix::from_element(1, 1, s)));
+    }
+    let goal = if slack {
+        StageGoal::MaxSlack {
+            cap: input.slack_cap,
+        }
+    } else if gain == GainBound::Unknown {
+        StageGoal::MaxGain {
+            cap: input.gain_cap,
+        }
+    } else {
+        StageGoal::None
+    };
+    StageProgram {
+        robot: input.name.clone(),
+        stage: 2,
+        unknowns,
+        lmis,
+        goal,
+        fixed,
+    }
+}
+
+/// Build H from stage-1 unknown values.
+pub fn h_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
+    let mut h = DMatrix::zeros(n, n);
+    for (k, u) in stage.unknowns.iter().enumerate() {
+        if let UnknownKind::H(i, j) = u.kind {
+            let v = x.get(k).copied().unwrap_or(0.0);
+            h[(i, j)] = v;
+            h[(j, i)] = v;
+        }
+    }
+    h
+}
+
+/// Build Ks from stage-2 unknown values.
+pub fn ks_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
+    let mut ks = DMatrix::zeros(n, n);
+    for (k, u) in stage.unknowns.iter().enumerate() {
+        if let UnknownKind::Ks(i, j) = u.kind {
+            ks[(i, j)] = x.get(k).copied().unwrap_or(0.0);
+        }
+    }
+    ks
+}
+
+/// Stage-1 unknown values for a given H (and gamma2 / slack set to `gamma2` / 0).
+pub fn x_from_h(stage: &StageProgram, h: &DMatrix<f64>, gamma2: f64) -> Vec<f64> {
+    stage
+        .unknowns
+        .iter()
+        .map(|u| match u.kind {
+            UnknownKind::H(i, j) => h[(i, j)],
+            UnknownKind::Gamma2 => gamma2,
+            _ => 0.0,
+        })
+        .collect()
+}
+
+/// Stage-2 unknown values for a given Ks (other unknowns 0).
+pub fn x_from_ks(stage: &StageProgram, ks: &DMatrix<f64>) -> Vec<f64> {
+    stage
+        .unknowns
+        .iter()
+        .map(|u| match u.kind {
+            UnknownKind::Ks(i, j) => ks[(i, j)],
+            _ => 0.0,
+        })
+        .collect()
+}

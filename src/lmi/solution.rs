@@ -1,0 +1,342 @@
+//! Per-robot results: certificate checks, infeasibility explanation, status,
+//! JSON serialisation and the deterministic text rendering.
+
+use std::fmt::Write;
+
+use nalgebra::DMatrix;
+use serde::{Serialize, Serializer};
+
+use super::input::Objective;
+use super::program::{Equation, Sense};
+
+/// Final verdict for one robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Every LMI instance of (18), (19), (20) holds with the margin, checked
+    /// by syncc's own eigenvalue computation.
+    Certified,
+    /// Gains exist (given or returned) but at least one instance fails.
+    Violated,
+    /// A stage is infeasible at this margin (solver certificate).
+    Infeasible,
+    /// The solver neither solved nor proved infeasibility, and the returned
+    /// point does not pass the check.
+    SolverFailed,
+}
+
+impl Status {
+    /// `certified`, `violated`, `infeasible`, `solver_failed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Certified => "certified",
+            Status::Violated => "violated",
+            Status::Infeasible => "infeasible",
+            Status::SolverFailed => "solver_failed",
+        }
+    }
+}
+
+/// Where a gain came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// Computed by the solver.
+    Synthesised,
+    /// Given in the input and checked.
+    Fixed,
+}
+
+/// The certificate of one LMI instance.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LmiCheck {
+    /// `"18"`, `"19"` or `"20"`.
+    pub eq: &'static str,
+    /// Vertex index for (20), else null.
+    pub vertex: Option<usize>,
+    /// Stage (1 or 2).
+    pub stage: u8,
+    /// `"<="` or `">="`.
+    pub sense: &'static str,
+    /// Matrix size.
+    pub size: usize,
+    /// Largest eigenvalue for `<=`, smallest for `>=`, of F(x*) (without slack).
+    pub extreme_eigenvalue: f64,
+    /// Margin eps the instance must satisfy.
+    pub margin: f64,
+    /// `extreme <= -eps` (for `<=`) or `extreme >= eps` (for `>=`).
+    pub holds: bool,
+    /// By how much it fails (`extreme + eps` or `eps - extreme`); 0 when it holds.
+    pub violation: f64,
+}
+
+impl LmiCheck {
+    /// Build from the extreme eigenvalue.
+    pub fn new(
+        eq: Equation,
+        vertex: Option<usize>,
+        stage: u8,
+        sense: Sense,
+        size: usize,
+        extreme: f64,
+        margin: f64,
+    ) -> Self {
+        let (holds, violation) = match sense {
+            Sense::Le => (extreme <= -margin, (extreme + margin).max(0.0)),
+            Sense::Ge => (extreme >= margin, (margin - extreme).max(0.0)),
+        };
+        LmiCheck {
+            eq: eq.label(),
+            vertex,
+            stage,
+            sense: sense.symbol(),
+            size,
+            extreme_eigenvalue: extreme,
+            margin,
+            holds,
+            violation,
+        }
+    }
+}
+
+/// The weight one LMI instance carries in an infeasibility certificate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InstanceWeight {
+    /// Equation label.
+    pub eq: &'static str,
+    /// Vertex index for (20).
+    pub vertex: Option<usize>,
+    /// Atom values at the vertex (empty otherwise).
+    pub atom_values: Vec<(String, f64)>,
+    /// Share of the dual weight: `tr Z_l / sum_l tr Z_l` (in [0, 1]).
+    pub share: f64,
+}
+
+/// What to relax, as data (the front end maps it to source spans).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Suggestion {
+    /// The strict LMIs are feasible with a smaller margin.
+    LowerMargin {
+        /// Largest margin the solver found achievable.
+        best_margin: f64,
+    },
+    /// (18) carries the certificate: gamma is too small (or K too weak for H1).
+    RaiseGamma {
+        /// The gamma used.
+        gamma: f64,
+    },
+    /// (20) carries the certificate: the parameter box is too wide at these vertices.
+    NarrowIntervals {
+        /// Vertex indices, heaviest first.
+        vertices: Vec<usize>,
+    },
+    /// (19) carries the certificate: change H1, H2, J, or the degree.
+    ChangeWeights {
+        /// The degree used.
+        degree: usize,
+    },
+}
+
+impl Suggestion {
+    /// Imperative one-line advice.
+    pub fn advice(&self) -> String {
+        match self {
+            Suggestion::LowerMargin { best_margin } => format!(
+                "lower the margin below {best_margin:.3e} (the LMIs hold strictly, but not with this margin)"
+            ),
+            Suggestion::RaiseGamma { gamma } => {
+                format!("raise gamma above {gamma:.6} (or increase K)")
+            }
+            Suggestion::NarrowIntervals { vertices } => {
+                let v: Vec<String> = vertices.iter().map(|v| v.to_string()).collect();
+                format!(
+                    "narrow the parameter intervals that define vertices {}",
+                    v.join(", ")
+                )
+            }
+            Suggestion::ChangeWeights { degree } => format!(
+                "change H1, H2 or J (or the neighbourhood of degree {degree}) so that (19) can hold"
+            ),
+        }
+    }
+}
+
+/// Why a stage is infeasible.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Infeasibility {
+    /// Stage (1 or 2).
+    pub stage: u8,
+    /// Largest margin achievable (`eps + t*` of the slack program), when known.
+    pub best_margin: Option<f64>,
+    /// Instances ranked by dual weight, heaviest first (ties: program order).
+    pub ranked: Vec<InstanceWeight>,
+    /// Suggested relaxation.
+    pub suggestion: Suggestion,
+}
+
+/// One Clarabel run (stage and phase) as reported.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SolverRun {
+    /// Stage.
+    pub stage: u8,
+    /// Phase: `max_slack`, `min_gamma2` or `max_gain`.
+    pub phase: &'static str,
+    /// Clarabel status name.
+    pub status: String,
+    /// Iterations.
+    pub iterations: u32,
+    /// Objective value reported by the phase (t*, gamma2*, s*).
+    pub value: f64,
+}
+
+fn ser_mat<S: Serializer>(m: &Option<DMatrix<f64>>, s: S) -> Result<S::Ok, S::Error> {
+    match m {
+        None => s.serialize_none(),
+        Some(m) => {
+            let rows: Vec<Vec<f64>> = (0..m.nrows())
+                .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+                .collect();
+            rows.serialize(s)
+        }
+    }
+}
+
+/// The solution and certificate of one robot.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotSolution {
+    /// Robot name.
+    pub name: String,
+    /// Degree N_i used in (19).
+    pub degree: usize,
+    /// Verdict.
+    pub status: Status,
+    /// H (row-major in JSON), when one was found or given.
+    #[serde(rename = "H", serialize_with = "ser_mat")]
+    pub h: Option<DMatrix<f64>>,
+    /// Ks (row-major in JSON), when one was found or given.
+    #[serde(rename = "Ks", serialize_with = "ser_mat")]
+    pub ks: Option<DMatrix<f64>>,
+    /// gamma used in (18) (the minimised one, backed off, under `min_gamma`).
+    pub gamma: f64,
+    /// Objective.
+    pub objective: Objective,
+    /// Margin eps.
+    pub margin: f64,
+    /// Source of H.
+    pub h_source: Source,
+    /// Source of Ks.
+    pub ks_source: Source,
+    /// Smallest eigenvalue of (Ks + Ks')/2 (the `max_sync_gain` measure).
+    pub sync_gain: Option<f64>,
+    /// Total interior-point iterations over all runs.
+    pub iterations: u32,
+    /// Each solver run.
+    pub runs: Vec<SolverRun>,
+    /// The certificate, one entry per instance of (18), (20) (stage 1) and (19) (stage 2).
+    pub lmis: Vec<LmiCheck>,
+    /// Explanation when `status` is `infeasible`.
+    pub infeasibility: Option<Infeasibility>,
+}
+
+fn fmt_mat(out: &mut String, name: &str, m: &Option<DMatrix<f64>>) {
+    match m {
+        None => {
+            let _ = writeln!(out, "  {name}: none");
+        }
+        Some(m) => {
+            let _ = writeln!(out, "  {name}:");
+            for i in 0..m.nrows() {
+                let row: Vec<String> = (0..m.ncols())
+                    .map(|j| format!("{:>12.4e}", m[(i, j)]))
+                    .collect();
+                let _ = writeln!(out, "    [{}]", row.join(" "));
+            }
+        }
+    }
+}
+
+impl RobotSolution {
+    /// Deterministic text (no timings; floats with fixed formatting).
+    pub fn to_text(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(o, "robot {}: {}", self.name, self.status.name());
+        let _ = writeln!(
+            o,
+            "  objective: {}   margin: {:.3e}   degree: {}   gamma: {:.6}",
+            self.objective.name(),
+            self.margin,
+            self.degree,
+            self.gamma
+        );
+        let src = |s: Source| match s {
+            Source::Synthesised => "synthesised",
+            Source::Fixed => "given (verification)",
+        };
+        let _ = writeln!(
+            o,
+            "  H: {}   Ks: {}",
+            src(self.h_source),
+            src(self.ks_source)
+        );
+        fmt_mat(&mut o, "H", &self.h);
+        fmt_mat(&mut o, "Ks", &self.ks);
+        if let Some(g) = self.sync_gain {
+            let _ = writeln!(o, "  sync gain lambda_min((Ks+Ks')/2): {g:.4e}");
+        }
+        for r in &self.runs {
+            let _ = writeln!(
+                o,
+                "  solver: stage {} {} {} after {} iterations (value {:.4e})",
+                r.stage, r.phase, r.status, r.iterations, r.value
+            );
+        }
+        let _ = writeln!(o, "  certificate (extreme eigenvalue vs margin):");
+        for c in &self.lmis {
+            let what = match c.vertex {
+                Some(v) => format!("({}) vertex {v}", c.eq),
+                None => format!("({})", c.eq),
+            };
+            let kind = if c.sense == "<=" { "max" } else { "min" };
+            let verdict = if c.holds {
+                "holds".to_string()
+            } else {
+                format!("FAILS by {:.4e}", c.violation)
+            };
+            let _ = writeln!(
+                o,
+                "    {what:<16} {}x{:<3} {kind} eig {:>12.4e} {} {}{:.1e}  {verdict}",
+                c.size,
+                c.size,
+                c.extreme_eigenvalue,
+                c.sense,
+                if c.sense == "<=" { "-" } else { "" },
+                c.margin,
+            );
+        }
+        if let Some(inf) = &self.infeasibility {
+            let _ = writeln!(o, "  infeasible: stage {}", inf.stage);
+            if let Some(b) = inf.best_margin {
+                let _ = writeln!(o, "    best achievable margin: {b:.4e}");
+            }
+            let _ = writeln!(
+                o,
+                "    instances carrying the certificate (share of dual weight):"
+            );
+            for w in inf.ranked.iter().filter(|w| w.share >= 1e-3) {
+                let what = match w.vertex {
+                    Some(v) => format!("({}) vertex {v}", w.eq),
+                    None => format!("({})", w.eq),
+                };
+                let atoms: Vec<String> = w
+                    .atom_values
+                    .iter()
+                    .map(|(a, v)| format!("{a}={v:.4}"))
+                    .collect();
+                let _ = writeln!(o, "      {what:<16} {:.3}  {}", w.share, atoms.join(" "));
+            }
+            let _ = writeln!(o, "    suggestion: {}", inf.suggestion.advice());
+        }
+        o
+    }
+}
