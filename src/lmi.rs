@@ -42,5 +42,5 @@ pub use standard::{standard_form, BlockKind, StandardForm, StdBlock};
 /// Make sure the pure-Rust BLAS/LAPACK provider is linked before Clarabel's
 /// SDP code (cones larger than 3) runs.
 pub(crate) fn link_lapack() {
-    // Hook for `crate::lapack_provider` (branch `lapack`); see solve.rs.
+    crate::lapack_provider::ensure_linked();
 }
