@@ -143,7 +143,13 @@ pub fn potrs<T: Real>(
     let upper = is_upper(uplo) == Some(true);
     let (n, nrhs, lda, ldb) = (dim(n), dim(nrhs), dim(lda), dim(ldb));
     // L(i, j) for i >= j, whichever triangle stores it.
-    let l = |i: usize, j: usize| if upper { a[j + i * lda] } else { a[i + j * lda] };
+    let l = |i: usize, j: usize| {
+        if upper {
+            a[j + i * lda]
+        } else {
+            a[i + j * lda]
+        }
+    };
     for c in 0..nrhs {
         let col = &mut b[c * ldb..c * ldb + n];
         // L y = b
@@ -408,10 +414,7 @@ pub struct EigPairs<T> {
 /// Computes the eigenpairs a validated `?syevr` call selects, reading only
 /// the named triangle of A (A is not modified). NaN/Inf entries give
 /// [`ProviderError::NoConvergence`] with `info = 1`.
-pub fn syevr_compute<T: Real>(
-    plan: &SyevrPlan<T>,
-    a: &[T],
-) -> Result<EigPairs<T>, ProviderError> {
+pub fn syevr_compute<T: Real>(plan: &SyevrPlan<T>, a: &[T]) -> Result<EigPairs<T>, ProviderError> {
     need("syevr", 5, a.len(), plan.a_len)?;
     let n = plan.n;
     let fail = ProviderError::NoConvergence {
@@ -427,7 +430,11 @@ pub fn syevr_compute<T: Real>(
     }
     let lda = plan.lda;
     let full = DMatrix::from_fn(n, n, |i, j| {
-        let (r, c) = if (i <= j) == plan.upper { (i, j) } else { (j, i) };
+        let (r, c) = if (i <= j) == plan.upper {
+            (i, j)
+        } else {
+            (j, i)
+        };
         a[r + c * lda]
     });
     if full.iter().any(|x| !x.is_finite()) {
@@ -457,9 +464,9 @@ pub fn syevr_compute<T: Real>(
     };
     let sel = &order[lo..hi];
     let values: Vec<T> = sel.iter().map(|&i| eig.eigenvalues[i]).collect();
-    let vectors = plan.wantz.then(|| {
-        DMatrix::from_fn(n, sel.len(), |r, c| eig.eigenvectors[(r, sel[c])])
-    });
+    let vectors = plan
+        .wantz
+        .then(|| DMatrix::from_fn(n, sel.len(), |r, c| eig.eigenvectors[(r, sel[c])]));
     let support = match plan.range {
         EigRange::All => true,
         EigRange::Indices(il, iu) => il == 1 && iu == n,
@@ -543,9 +550,21 @@ pub fn syevr<T: Real>(
     iwork: &mut [i32],
     liwork: i32,
 ) -> Result<(), ProviderError> {
-    let plan = syevr_check(jobz, range, uplo, n, lda, vl, vu, il, iu, ldz, lwork, liwork)?;
-    need("syevr", 17, work.len(), if plan.query { 1 } else { dim(lwork) })?;
-    need("syevr", 19, iwork.len(), if plan.query { 1 } else { dim(liwork) })?;
+    let plan = syevr_check(
+        jobz, range, uplo, n, lda, vl, vu, il, iu, ldz, lwork, liwork,
+    )?;
+    need(
+        "syevr",
+        17,
+        work.len(),
+        if plan.query { 1 } else { dim(lwork) },
+    )?;
+    need(
+        "syevr",
+        19,
+        iwork.len(),
+        if plan.query { 1 } else { dim(liwork) },
+    )?;
     work[0] = T::from_count(plan.lwmin);
     iwork[0] = i32::try_from(plan.liwmin).unwrap_or(i32::MAX);
     if plan.query {
