@@ -13,7 +13,7 @@ use super::standard::{standard_form, BlockKind, StandardForm, StdBlock};
 fn write_matrix(o: &mut String, indent: &str, m: &DMatrix<f64>) {
     for i in 0..m.nrows() {
         let row: Vec<String> = (0..m.ncols())
-            .map(|j| format!("{:>14.6e}", m[(i, j)]))
+            .map(|j| format!("{:>14.6e}", m[(i, j)] + 0.0))
             .collect();
         let _ = writeln!(o, "{indent}[{} ]", row.join(""));
     }
@@ -42,7 +42,7 @@ pub fn stage_text(stage: &StageProgram) -> String {
         let atoms: Vec<String> = lmi
             .atom_values
             .iter()
-            .map(|(a, v)| format!("{a}={v:.6e}"))
+            .map(|(a, v)| format!("{a}={:.6e}", v + 0.0))
             .collect();
         let at = if atoms.is_empty() {
             String::new()
@@ -101,7 +101,7 @@ pub fn program_text(p: &LmiProgram) -> String {
 fn rows(m: &DMatrix<f64>) -> Value {
     Value::Array(
         (0..m.nrows())
-            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
+            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)] + 0.0)).collect()))
             .collect(),
     )
 }

@@ -248,7 +248,7 @@ fn fmt_mat(out: &mut String, name: &str, m: &Option<DMatrix<f64>>) {
             let _ = writeln!(out, "  {name}:");
             for i in 0..m.nrows() {
                 let row: Vec<String> = (0..m.ncols())
-                    .map(|j| format!("{:>12.4e}", m[(i, j)]))
+                    .map(|j| format!("{:>12.4e}", m[(i, j)] + 0.0))
                     .collect();
                 let _ = writeln!(out, "    [{}]", row.join(" "));
             }
@@ -333,7 +333,12 @@ impl RobotSolution {
                     .iter()
                     .map(|(a, v)| format!("{a}={v:.4}"))
                     .collect();
-                let _ = writeln!(o, "      {what:<16} {:.3}  {}", w.share, atoms.join(" "));
+                let atoms = if atoms.is_empty() {
+                    String::new()
+                } else {
+                    format!("  {}", atoms.join(" "))
+                };
+                let _ = writeln!(o, "      {what:<16} {:.3}{atoms}", w.share);
             }
             let _ = writeln!(o, "    suggestion: {}", inf.suggestion.advice());
         }
