@@ -339,8 +339,12 @@ fn lmi_lyapunov_4x4() {
     // Reference: solve (I kron A' + A' kron I) vec(P) = -vec(I).
     let kron = DMatrix::identity(n, n).kronecker(&Am.transpose())
         + Am.transpose().kronecker(&DMatrix::identity(n, n));
-    let rhs = -DMatrix::<f64>::identity(n, n).reshape_generic(nalgebra::Dyn(n * n), nalgebra::Const::<1>);
-    let p = kron.lu().solve(&rhs).expect("nonsingular Lyapunov operator");
+    let rhs =
+        -DMatrix::<f64>::identity(n, n).reshape_generic(nalgebra::Dyn(n * n), nalgebra::Const::<1>);
+    let p = kron
+        .lu()
+        .solve(&rhs)
+        .expect("nonsingular Lyapunov operator");
     let trace_ref: f64 = (0..n).map(|i| p[i * n + i]).sum();
     assert!(
         (s.info.cost_primal - trace_ref).abs() < 1e-5 * trace_ref.max(1.0),

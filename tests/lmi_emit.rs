@@ -15,12 +15,12 @@ fn programs() -> Vec<StageProgram> {
     let h = DMatrix::from_row_slice(2, 2, &[2.0, 0.1, 0.1, 1.5]);
     let g2 = arm.gamma * arm.gamma;
     vec![
-        build_stage1(&arm, Gamma2::Fixed(g2), true),
-        build_stage1(&arm, Gamma2::Unknown, false),
-        build_stage1(&arm, Gamma2::Fixed(g2), false),
-        build_stage2(&arm, &h, GainBound::Absent, true),
-        build_stage2(&arm, &h, GainBound::Unknown, false),
-        build_stage2(&arm, &h, GainBound::Fixed(1.5), true),
+        build_stage1(&arm, Gamma2::Fixed(g2), true).expect("build"),
+        build_stage1(&arm, Gamma2::Unknown, false).expect("build"),
+        build_stage1(&arm, Gamma2::Fixed(g2), false).expect("build"),
+        build_stage2(&arm, &h, GainBound::Absent, true).expect("build"),
+        build_stage2(&arm, &h, GainBound::Unknown, false).expect("build"),
+        build_stage2(&arm, &h, GainBound::Fixed(1.5), true).expect("build"),
     ]
 }
 
@@ -65,7 +65,7 @@ fn sdpa_blocks_are_the_lmis_with_margin_and_sign() {
 #[test]
 fn sdpa_text_solves_to_the_same_optimum() {
     let arm = common::paper_arm("arm2", [7.0, 9.0]);
-    let stage = build_stage1(&arm, Gamma2::Fixed(arm.gamma * arm.gamma), true);
+    let stage = build_stage1(&arm, Gamma2::Fixed(arm.gamma * arm.gamma), true).expect("build");
     let direct = solve_standard(&standard_form(&stage), false).expect("solve");
     let reread =
         solve_standard(&parse_sdpa(&stage_sdpa(&stage)).expect("parse"), false).expect("solve");
@@ -226,7 +226,7 @@ proptest! {
         let h = mat2(&[hv[0], hv[1], hv[1], hv[2]]);
         let ks = mat2(&ksv);
         let n = 2;
-        let s1 = build_stage1(&arm, Gamma2::Fixed(gamma * gamma), true);
+        let s1 = build_stage1(&arm, Gamma2::Fixed(gamma * gamma), true).expect("build");
         let mut x1: Vec<f64> = vec![h[(0, 0)], h[(0, 1)], h[(1, 1)], 0.25];
         // (18) with slack t = 0.25 adds 0.25 I.
         let i = DMatrix::<f64>::identity(n, n);
@@ -253,7 +253,7 @@ proptest! {
         let e18 = *eigs(&m18).last().expect("eig");
         prop_assert!((checks[0].extreme_eigenvalue - e18).abs() < 1e-9 * (1.0 + e18.abs()));
 
-        let s2 = build_stage2(&arm, &h, GainBound::Absent, false);
+        let s2 = build_stage2(&arm, &h, GainBound::Absent, false).expect("build");
         let x2: Vec<f64> = vec![ks[(0, 0)], ks[(0, 1)], ks[(1, 0)], ks[(1, 1)]];
         let a = arm.h1.transpose() * &arm.h2;
         let b = arm.h1.transpose() * &arm.j * &ks;
@@ -285,8 +285,8 @@ proptest! {
         arm.vertices.truncate(2);
         let h = mat2(&[hv[0], hv[1], hv[1], hv[2]]);
         for stage in [
-            build_stage1(&arm, Gamma2::Unknown, false),
-            build_stage2(&arm, &h, GainBound::Unknown, false),
+            build_stage1(&arm, Gamma2::Unknown, false).expect("build"),
+            build_stage2(&arm, &h, GainBound::Unknown, false).expect("build"),
         ] {
             let parsed = parse_sdpa(&stage_sdpa(&stage)).expect("parse");
             prop_assert_eq!(parsed, standard_form(&stage));

@@ -3,6 +3,7 @@
 
 use nalgebra::DMatrix;
 
+use super::error::LmiError;
 use super::input::RobotLmiInput;
 
 /// Which side of zero an LMI asks for.
@@ -273,7 +274,23 @@ fn symmetrise(m: DMatrix<f64>) -> DMatrix<f64> {
 
 /// Stage 1 (unknown H): (18) once and (20) at every vertex. `slack` adds the
 /// unknown `t` (coefficient `+I` in `<=` LMIs, `-I` in `>=` LMIs).
-pub fn build_stage1(input: &RobotLmiInput, gamma2: Gamma2, slack: bool) -> StageProgram {
+/// Validates the input first.
+pub fn build_stage1(
+    input: &RobotLmiInput,
+    gamma2: Gamma2,
+    slack: bool,
+) -> Result<StageProgram, LmiError> {
+    input.validate()?;
+    if let Gamma2::Fixed(g) = gamma2 {
+        if !g.is_finite() || g <= 0.0 {
+            return Err(LmiError::OutOfRange {
+                robot: input.name.clone(),
+                what: "gamma2".into(),
+                expected: "a finite number > 0".into(),
+                found: format!("{g}"),
+            });
+        }
+    }
     let n = input.n;
     let mut unknowns = Vec::new();
     for i in 0..n {
@@ -418,25 +435,45 @@ pub fn build_stage1(input: &RobotLmiInput, gamma2: Gamma2, slack: bool) -> Stage
     } else {
         StageGoal::None
     };
-    StageProgram {
+    Ok(StageProgram {
         robot: input.name.clone(),
         stage: 1,
         unknowns,
         lmis,
         goal,
         fixed,
-    }
+    })
 }
 
 /// Stage 2 (unknown Ks, H fixed): (19) for the robot's degree, and the gain
-/// LMI of `max_sync_gain` when asked.
+/// LMI of `max_sync_gain` when asked. Validates the input and H first.
 pub fn build_stage2(
     input: &RobotLmiInput,
     h: &DMatrix<f64>,
     gain: GainBound,
     slack: bool,
-) -> StageProgram {
+) -> Result<StageProgram, LmiError> {
+    input.validate()?;
     let n = input.n;
+    if h.nrows() != n || h.ncols() != n {
+        return Err(LmiError::ShapeMismatch {
+            robot: input.name.clone(),
+            what: "H".into(),
+            expected: format!("{n}x{n}"),
+            found: format!("{}x{}", h.nrows(), h.ncols()),
+        });
+    }
+    let bad = match gain {
+        GainBound::Fixed(s) if !s.is_finite() => Some(s),
+        _ => h.iter().copied().find(|v| !v.is_finite()),
+    };
+    if let Some(v) = bad {
+        return Err(LmiError::NonFinite {
+            robot: input.name.clone(),
+            what: "H or s of stage 2".into(),
+            value: format!("{v}"),
+        });
+    }
     let nn = input.degree;
     let mut unknowns = Vec::new();
     for i in 0..n {
@@ -553,14 +590,14 @@ pub fn build_stage2(
     } else {
         StageGoal::None
     };
-    StageProgram {
+    Ok(StageProgram {
         robot: input.name.clone(),
         stage: 2,
         unknowns,
         lmis,
         goal,
         fixed,
-    }
+    })
 }
 
 /// Build H from stage-1 unknown values.

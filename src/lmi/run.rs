@@ -208,7 +208,7 @@ fn stage1(
 ) -> Result<(StageOutcome, f64), LmiError> {
     let mut g2 = input.gamma * input.gamma;
     if input.objective == Objective::MinGamma {
-        let prog = build_stage1(input, Gamma2::Unknown, false);
+        let prog = build_stage1(input, Gamma2::Unknown, false)?;
         let raw = run(&prog, opts)?;
         *iterations += raw.iterations;
         let gi = prog.unknown_index(UnknownKind::Gamma2);
@@ -243,7 +243,7 @@ fn stage1(
             }
         }
     }
-    let prog = build_stage1(input, Gamma2::Fixed(g2), true);
+    let prog = build_stage1(input, Gamma2::Fixed(g2), true)?;
     Ok((slack_solve(input, prog, opts, runs, iterations)?, g2))
 }
 
@@ -257,7 +257,7 @@ fn stage2(
 ) -> Result<StageOutcome, LmiError> {
     let mut gain = GainBound::Absent;
     if input.objective == Objective::MaxSyncGain {
-        let prog = build_stage2(input, h, GainBound::Unknown, false);
+        let prog = build_stage2(input, h, GainBound::Unknown, false)?;
         let raw = run(&prog, opts)?;
         *iterations += raw.iterations;
         let si = prog.unknown_index(UnknownKind::Gain);
@@ -286,7 +286,7 @@ fn stage2(
             }
         }
     }
-    let prog = build_stage2(input, h, gain, true);
+    let prog = build_stage2(input, h, gain, true)?;
     slack_solve(input, prog, opts, runs, iterations)
 }
 
@@ -312,7 +312,7 @@ pub fn solve_robot(input: &RobotLmiInput, opts: SolveOptions) -> Result<RobotSol
 
     // Stage 1.
     let h = if let Some(h) = &input.fixed_h {
-        let prog = build_stage1(input, Gamma2::Fixed(gamma2), false);
+        let prog = build_stage1(input, Gamma2::Fixed(gamma2), false)?;
         lmis.extend(certify_stage(&prog, &x_from_h(&prog, h, gamma2))?);
         Some(h.clone())
     } else {
@@ -361,7 +361,7 @@ pub fn solve_robot(input: &RobotLmiInput, opts: SolveOptions) -> Result<RobotSol
 
     // Stage 2.
     let ks = if let Some(ks) = &input.fixed_ks {
-        let prog = build_stage2(input, &h, GainBound::Absent, false);
+        let prog = build_stage2(input, &h, GainBound::Absent, false)?;
         lmis.extend(certify_stage(&prog, &x_from_ks(&prog, ks))?);
         ks.clone()
     } else {
@@ -509,7 +509,7 @@ pub fn build_program(input: &RobotLmiInput, opts: SolveOptions) -> Result<LmiPro
         (true, _) => build_stage1(input, Gamma2::Fixed(g2), false),
         (false, Objective::MinGamma) => build_stage1(input, Gamma2::Unknown, false),
         (false, _) => build_stage1(input, Gamma2::Fixed(g2), true),
-    };
+    }?;
     let h = match &input.fixed_h {
         Some(h) => Some(h.clone()),
         None => {
@@ -520,11 +520,14 @@ pub fn build_program(input: &RobotLmiInput, opts: SolveOptions) -> Result<LmiPro
             ok.then(|| h_from(&out.program, &out.x, input.n))
         }
     };
-    let stage2_prog = h.map(|h| match (input.fixed_ks.is_some(), input.objective) {
-        (true, _) => build_stage2(input, &h, GainBound::Absent, false),
-        (false, Objective::MaxSyncGain) => build_stage2(input, &h, GainBound::Unknown, false),
-        (false, _) => build_stage2(input, &h, GainBound::Absent, true),
-    });
+    let stage2_prog = match h {
+        None => None,
+        Some(h) => Some(match (input.fixed_ks.is_some(), input.objective) {
+            (true, _) => build_stage2(input, &h, GainBound::Absent, false)?,
+            (false, Objective::MaxSyncGain) => build_stage2(input, &h, GainBound::Unknown, false)?,
+            (false, _) => build_stage2(input, &h, GainBound::Absent, true)?,
+        }),
+    };
     Ok(LmiProgram {
         robot: input.name.clone(),
         stage1: stage1_prog,
