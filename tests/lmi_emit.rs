@@ -83,6 +83,8 @@ fn sdpa_parse_errors_name_the_line() {
     let e = parse_sdpa("1\n1\n2\n1\n0 3 1 1 1.0\n").expect_err("block number");
     assert!(matches!(e, LmiError::SdpaParse { line: 5, .. }), "{e:?}");
     assert!(parse_sdpa("").is_err());
+    let e = parse_sdpa("100000000\n1\n100000\n").expect_err("huge");
+    assert!(matches!(e, LmiError::SdpaParse { line: 3, .. }), "{e:?}");
 }
 
 #[test]
@@ -270,6 +272,12 @@ proptest! {
         m19.view_mut((degree * n, degree * n), (n, n)).copy_from(&(-&i));
         prop_assert!((s2.lmis[0].evaluate(&x2, &[]) - &m19).amax() < 1e-12);
         prop_assert_eq!(s2.lmis[0].blocks, degree + 1);
+    }
+
+    /// The reader returns errors, never panics, on arbitrary text.
+    #[test]
+    fn sdpa_reader_never_panics(text in "[0-9 .e\\-\n\"*]{0,200}") {
+        let _ = parse_sdpa(&text);
     }
 
     /// SDPA text reads back exactly, for random data.

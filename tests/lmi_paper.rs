@@ -320,3 +320,35 @@ fn bad_inputs_are_errors_with_codes() {
     assert!(out[0].is_ok());
     assert!(matches!(out[1], Err(LmiError::NonFinite { ref robot, .. }) if robot == "bad"));
 }
+
+#[test]
+fn indefinite_vertex_is_named_in_the_infeasibility() {
+    // A vertex whose D is negative definite makes (20) at that vertex
+    // incompatible with (18); the certificate must name that vertex.
+    let mut arm = common::paper_arms().remove(2);
+    arm.vertices[5].d = -&arm.vertices[5].d;
+    let sol = solve_robot(&arm, SolveOptions::default()).expect("solve");
+    assert_eq!(sol.status, Status::Infeasible, "{}", sol.to_text());
+    let inf = sol.infeasibility.as_ref().expect("explanation");
+    let named: Vec<(&str, Option<usize>)> = inf
+        .ranked
+        .iter()
+        .filter(|w| w.share >= 1e-3)
+        .map(|w| (w.eq, w.vertex))
+        .collect();
+    assert!(named.contains(&("20", Some(5))), "{named:?}");
+    assert!(
+        named.iter().all(|(eq, v)| *eq == "18" || *v == Some(5)),
+        "{named:?}"
+    );
+    let w5 = inf
+        .ranked
+        .iter()
+        .find(|w| w.vertex == Some(5))
+        .expect("vertex 5");
+    assert_eq!(w5.atom_values, arm.vertices[5].atom_values);
+    assert_eq!(
+        inf.suggestion,
+        Suggestion::NarrowIntervals { vertices: vec![5] }
+    );
+}

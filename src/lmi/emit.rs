@@ -250,6 +250,10 @@ fn perr(line: usize, expected: &str, found: &str) -> LmiError {
     }
 }
 
+/// Largest `(m + 1) * sum(block size^2)` that [`parse_sdpa`] accepts (it
+/// stores blocks densely).
+pub const MAX_DENSE_ENTRIES: u128 = 50_000_000;
+
 /// Read SDPA sparse text back into a [`StandardForm`].
 pub fn parse_sdpa(text: &str) -> Result<StandardForm, LmiError> {
     let mut lines = text

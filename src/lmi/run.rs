@@ -131,20 +131,27 @@ fn explain(
             }
         })
         .collect();
+    // Heuristic (documented in docs/lmi-format.md): a margin problem when the
+    // strict LMIs hold with a smaller margin; else in stage 1 the vertices when
+    // (20) carries at least a quarter of the dual weight, else gamma; in
+    // stage 2 the weights of (19).
+    let share20: f64 = ranked
+        .iter()
+        .filter(|w| w.eq == "20")
+        .map(|w| w.share)
+        .sum();
     let suggestion = match best_margin {
         Some(b) if b > 0.0 => Suggestion::LowerMargin { best_margin: b },
-        _ => match ranked.first().map(|w| w.eq) {
-            Some("20") => Suggestion::NarrowIntervals {
-                vertices: ranked
-                    .iter()
-                    .filter(|w| w.eq == "20" && w.share >= 1e-3)
-                    .filter_map(|w| w.vertex)
-                    .collect(),
-            },
-            Some("18") => Suggestion::RaiseGamma { gamma: input.gamma },
-            _ => Suggestion::ChangeWeights {
-                degree: input.degree,
-            },
+        _ if stage.stage == 1 && share20 >= 0.25 => Suggestion::NarrowIntervals {
+            vertices: ranked
+                .iter()
+                .filter(|w| w.eq == "20" && w.share >= 1e-3)
+                .filter_map(|w| w.vertex)
+                .collect(),
+        },
+        _ if stage.stage == 1 => Suggestion::RaiseGamma { gamma: input.gamma },
+        _ => Suggestion::ChangeWeights {
+            degree: input.degree,
         },
     };
     Infeasibility {
