@@ -33,7 +33,7 @@ pub use program::{
     build_stage1, build_stage2, Equation, GainBound, Gamma2, Lmi, LmiProgram, Sense, StageGoal,
     StageProgram, Unknown, UnknownKind,
 };
-pub use run::{build_program, certify_stage, solve_all, solve_robot, SolveOptions};
+pub use run::{build_program, certify_stage, dedup_plan, solve_all, solve_robot, SolveOptions};
 pub use solution::{
     Infeasibility, InstanceWeight, LmiCheck, RobotSolution, SolverRun, Source, Status, Suggestion,
 };

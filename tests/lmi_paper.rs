@@ -262,7 +262,9 @@ fn identical_robots_are_solved_once_and_keep_their_names() {
     let c = common::paper_arm("c", [10.0, 12.0]);
     assert_eq!(a.cache_key(), b.cache_key());
     assert_ne!(a.cache_key(), c.cache_key());
-    let sols = solve_all(&[a, c, b], SolveOptions::default());
+    let inputs = [a, c, b];
+    assert_eq!(dedup_plan(&inputs), [0, 1, 0]);
+    let sols = solve_all(&inputs, SolveOptions::default());
     let names: Vec<&str> = sols
         .iter()
         .map(|s| s.as_ref().expect("solve").name.as_str())
@@ -351,4 +353,21 @@ fn indefinite_vertex_is_named_in_the_infeasibility() {
         inf.suggestion,
         Suggestion::NarrowIntervals { vertices: vec![5] }
     );
+}
+
+#[test]
+fn json_gains_pass_the_independent_recheck() {
+    // The "done when" of issue 4: the JSON's H and Ks satisfy (18), (19),
+    // (20) with the margin when checked outside syncc.
+    let arms = common::paper_arms();
+    for (arm, sol) in arms.iter().zip(solve_all(&arms, SolveOptions::default())) {
+        let text = serde_json::to_string(&sol.expect("solve")).expect("json");
+        let v: serde_json::Value = serde_json::from_str(&text).expect("parse");
+        let mat = |key: &str| {
+            let rows: Vec<Vec<f64>> = serde_json::from_value(v[key].clone()).expect("rows");
+            DMatrix::from_fn(2, 2, |i, j| rows[i][j])
+        };
+        let (e18, e19, e20) = recheck(arm, &mat("H"), &mat("Ks"), 0.75);
+        assert!(e18 <= -arm.margin && e19 <= -arm.margin && e20 >= arm.margin);
+    }
 }

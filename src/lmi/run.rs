@@ -426,6 +426,17 @@ pub fn solve_robot(input: &RobotLmiInput, opts: SolveOptions) -> Result<RobotSol
     })
 }
 
+/// For each input, the index of the first input with the same
+/// [`RobotLmiInput::cache_key`]: the one whose solve it reuses in [`solve_all`].
+pub fn dedup_plan(inputs: &[RobotLmiInput]) -> Vec<usize> {
+    let mut first_of: BTreeMap<String, usize> = BTreeMap::new();
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(i, inp)| *first_of.entry(inp.cache_key()).or_insert(i))
+        .collect()
+}
+
 /// Solve every robot: identical inputs (by [`RobotLmiInput::cache_key`]) are
 /// solved once; distinct ones in parallel. Results in input order, each with
 /// its own name.
@@ -433,13 +444,10 @@ pub fn solve_all(
     inputs: &[RobotLmiInput],
     opts: SolveOptions,
 ) -> Vec<Result<RobotSolution, LmiError>> {
-    let mut first_of: BTreeMap<String, usize> = BTreeMap::new();
-    let mut rep = Vec::with_capacity(inputs.len());
-    for (i, inp) in inputs.iter().enumerate() {
-        let idx = *first_of.entry(inp.cache_key()).or_insert(i);
-        rep.push(idx);
-    }
-    let unique: Vec<usize> = first_of.values().copied().collect();
+    let rep = dedup_plan(inputs);
+    let mut unique: Vec<usize> = rep.clone();
+    unique.sort_unstable();
+    unique.dedup();
     let solved: BTreeMap<usize, Result<RobotSolution, LmiError>> = unique
         .par_iter()
         .map(|&i| (i, solve_robot(&inputs[i], opts)))
