@@ -314,6 +314,26 @@ impl RobotSolution {
                 c.margin,
             );
         }
+        let failing: Vec<String> = self
+            .lmis
+            .iter()
+            .filter(|c| !c.holds)
+            .map(|c| match c.vertex {
+                Some(v) => format!("({}) vertex {v} by {:.4e}", c.eq, c.violation),
+                None => format!("({}) by {:.4e}", c.eq, c.violation),
+            })
+            .collect();
+        let held = self.lmis.len() - failing.len();
+        if failing.is_empty() {
+            let _ = writeln!(o, "  verdict: all {} instances hold", self.lmis.len());
+        } else {
+            let _ = writeln!(
+                o,
+                "  verdict: {held} of {} instances hold; failing: {}",
+                self.lmis.len(),
+                failing.join(", ")
+            );
+        }
         if let Some(inf) = &self.infeasibility {
             let _ = writeln!(o, "  infeasible: stage {}", inf.stage);
             if let Some(b) = inf.best_margin {
