@@ -25,6 +25,7 @@
 //! the crate links `libopenblas` instead (the user must have it installed).
 
 pub mod blas;
+pub mod jacobi;
 pub mod lapack;
 
 #[cfg(not(feature = "system-blas"))]

@@ -91,7 +91,7 @@ unsafe fn view_mut<'a, T>(
 ///
 /// # Safety
 /// `info` must be null or valid for writing an `i32`.
-unsafe fn lapack_call(info: *mut i32, body: impl FnOnce() -> Res) {
+pub(super) unsafe fn lapack_call(info: *mut i32, body: impl FnOnce() -> Res) {
     let code = match catch_unwind(AssertUnwindSafe(body)) {
         Ok(Ok(())) => 0,
         Ok(Err(e)) => e.info(),
@@ -110,7 +110,7 @@ fn body(f: impl FnOnce() -> Res) -> impl FnOnce() -> Res {
 }
 
 /// Runs a BLAS body (no INFO to report) and never unwinds.
-fn blas_call(body: impl FnOnce() -> Res) {
+pub(super) fn blas_call(body: impl FnOnce() -> Res) {
     let _ = catch_unwind(AssertUnwindSafe(body));
 }
 

@@ -2,8 +2,9 @@
 //! on column-major slices, with LAPACK's argument checks (`INFO = -i`),
 //! workspace-size conventions (query with `lwork = -1`, minimum sizes
 //! enforced) and output conventions (ascending eigenvalues, descending
-//! singular values). Eigen- and singular-value decompositions are computed by
-//! nalgebra; the factorizations are direct unblocked loops.
+//! singular values). Eigen- and singular-value decompositions use the cyclic
+//! Jacobi methods of `jacobi` (on nalgebra storage); the factorizations are
+//! direct unblocked loops.
 
 use nalgebra::DMatrix;
 
@@ -33,12 +34,6 @@ fn is_nan<T: Real>(x: T) -> bool {
 
 fn sqrt<T: Real>(x: T) -> T {
     nalgebra::ComplexField::sqrt(x)
-}
-
-/// Iteration cap for the nalgebra decompositions (they return `None` past
-/// it instead of looping forever).
-fn max_iter(n: usize) -> usize {
-    100 * n.max(1) + 1000
 }
 
 // ---------------------------------------------------------------- potrf ---
@@ -433,33 +428,18 @@ pub fn syevr_compute<T: Real>(
     if full.iter().any(|x| !x.is_finite()) {
         return Err(fail);
     }
-    let eig = nalgebra::SymmetricEigen::try_new(full, T::machine_eps(), max_iter(n)).ok_or(fail)?;
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| {
-        eig.eigenvalues[i]
-            .partial_cmp(&eig.eigenvalues[j])
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    let (vals, vecs) = super::jacobi::sym_eigen(full, plan.wantz).ok_or(fail)?;
     let (lo, hi) = match plan.range {
         EigRange::All => (0, n),
         EigRange::Indices(il, iu) => (il - 1, iu),
         EigRange::Values(vl, vu) => {
-            let lo = order
-                .iter()
-                .position(|&i| eig.eigenvalues[i] > vl)
-                .unwrap_or(n);
-            let hi = order
-                .iter()
-                .rposition(|&i| eig.eigenvalues[i] <= vu)
-                .map_or(0, |p| p + 1);
+            let lo = vals.iter().position(|&x| x > vl).unwrap_or(n);
+            let hi = vals.iter().rposition(|&x| x <= vu).map_or(0, |p| p + 1);
             (lo, hi.max(lo))
         }
     };
-    let sel = &order[lo..hi];
-    let values: Vec<T> = sel.iter().map(|&i| eig.eigenvalues[i]).collect();
-    let vectors = plan.wantz.then(|| {
-        DMatrix::from_fn(n, sel.len(), |r, c| eig.eigenvectors[(r, sel[c])])
-    });
+    let values: Vec<T> = vals[lo..hi].to_vec();
+    let vectors = vecs.map(|v| v.columns(lo, hi - lo).into_owned());
     let support = match plan.range {
         EigRange::All => true,
         EigRange::Indices(il, iu) => il == 1 && iu == n,
@@ -765,48 +745,6 @@ pub fn gesvd_check(
     Ok(svd_plan(ju, jv, mu, nu, lda, ldu, ldvt, query, lwmin))
 }
 
-/// Extends orthonormal columns `q` (r x k) to an orthonormal basis with
-/// `r` columns (greedy Gram-Schmidt, twice, over the unit vectors).
-fn complete_basis<T: Real>(q: &DMatrix<T>) -> DMatrix<T> {
-    let r = q.nrows();
-    let mut cols: Vec<Vec<T>> = (0..q.ncols())
-        .map(|c| q.column(c).iter().copied().collect())
-        .collect();
-    while cols.len() < r {
-        let mut best: Option<(T, Vec<T>)> = None;
-        for e in 0..r {
-            let mut v = vec![T::zero(); r];
-            v[e] = T::one();
-            for _ in 0..2 {
-                for c in &cols {
-                    let d = c.iter().zip(&v).fold(T::zero(), |s, (x, y)| s + *x * *y);
-                    for (vi, ci) in v.iter_mut().zip(c) {
-                        *vi -= d * *ci;
-                    }
-                }
-            }
-            let nrm = sqrt(v.iter().fold(T::zero(), |s, x| s + *x * *x));
-            let better = match &best {
-                Some((b, _)) => nrm > *b,
-                None => true,
-            };
-            if better {
-                best = Some((nrm, v));
-            }
-        }
-        match best {
-            Some((nrm, mut v)) if nrm > T::zero() => {
-                for x in &mut v {
-                    *x /= nrm;
-                }
-                cols.push(v);
-            }
-            _ => break,
-        }
-    }
-    DMatrix::from_fn(r, r, |i, j| cols.get(j).map_or(T::zero(), |c| c[i]))
-}
-
 /// Computes an SVD for a validated plan and writes `s` (descending), U and
 /// VT as the plan says. A non-finite entry gives `nonfinite`; a failure to
 /// converge gives [`ProviderError::NoConvergence`].
@@ -832,23 +770,14 @@ fn svd_run<T: Real>(
     }
     let want_u = plan.jobu != SvdJob::None;
     let want_v = plan.jobvt != SvdJob::None;
-    let svd = nalgebra::SVD::try_new_unordered(mat, want_u, want_v, T::machine_eps(), max_iter(mn))
-        .ok_or(ProviderError::NoConvergence { routine, info: 1 })?;
-    let mut order: Vec<usize> = (0..mn).collect();
-    order.sort_by(|&i, &j| {
-        svd.singular_values[j]
-            .partial_cmp(&svd.singular_values[i])
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    for (k, &i) in order.iter().enumerate() {
-        s[k] = svd.singular_values[i];
-    }
-    if let Some(uu) = &svd.u {
-        let thin = DMatrix::from_fn(m, mn, |r, c| uu[(r, order[c])]);
+    let (sv, uthin, vthin) =
+        super::jacobi::svd(&mat).ok_or(ProviderError::NoConvergence { routine, info: 1 })?;
+    s[..mn].copy_from_slice(&sv);
+    if want_u {
         let full = if plan.jobu == SvdJob::All && m > mn {
-            complete_basis(&thin)
+            super::jacobi::complete_basis(&uthin, &[], m - mn)
         } else {
-            thin
+            uthin
         };
         let (dst, ld): (&mut [T], usize) = match plan.jobu {
             SvdJob::Overwrite => (&mut *a, lda),
@@ -860,13 +789,12 @@ fn svd_run<T: Real>(
             }
         }
     }
-    if let Some(v) = &svd.v_t {
+    if want_v {
         // rows of VT = right singular vectors
-        let thin = DMatrix::from_fn(n, mn, |r, c| v[(order[c], r)]);
         let full = if plan.jobvt == SvdJob::All && n > mn {
-            complete_basis(&thin)
+            super::jacobi::complete_basis(&vthin, &[], n - mn)
         } else {
-            thin
+            vthin
         };
         let (dst, ld): (&mut [T], usize) = match plan.jobvt {
             SvdJob::Overwrite => (&mut *a, lda),

@@ -1,0 +1,255 @@
+//! Jacobi eigen- and singular-value decompositions.
+//!
+//! nalgebra 0.33's `SymmetricEigen` and `SVD` were measured to leave
+//! residuals `|A V - V diag(w)|` of 1e-11 .. 2e-10 on random 6x6 matrices of
+//! unit norm, four to five orders of magnitude above LAPACK's; the provider
+//! therefore uses cyclic Jacobi methods, which are backward stable (residual
+//! and loss of orthogonality a small multiple of `eps |A|`), always
+//! converge, and are simple enough to audit. nalgebra's `DMatrix` is still
+//! the storage.
+
+use nalgebra::DMatrix;
+
+use super::Real;
+
+/// Most sweeps before giving up (convergence is quadratic; a few sweeps
+/// suffice for well-behaved input).
+const MAX_SWEEPS: usize = 80;
+
+fn abs<T: Real>(x: T) -> T {
+    if x < T::zero() {
+        -x
+    } else {
+        x
+    }
+}
+
+fn sqrt<T: Real>(x: T) -> T {
+    nalgebra::ComplexField::sqrt(x)
+}
+
+/// Rotation `(c, s)` that annihilates the off-diagonal entry `apq` of the
+/// symmetric 2x2 block `[app apq; apq aqq]` (with `t = s / c` the smaller
+/// root, as in Rutishauser's formulation).
+fn rotation<T: Real>(app: T, aqq: T, apq: T) -> (T, T) {
+    let two = T::one() + T::one();
+    let theta = (aqq - app) / (two * apq);
+    let big = T::one() / T::machine_eps();
+    let t = if abs(theta) > big {
+        // theta^2 would lose everything; t ~ 1 / (2 theta)
+        T::one() / (two * theta)
+    } else {
+        let t = T::one() / (abs(theta) + sqrt(theta * theta + T::one()));
+        if theta < T::zero() {
+            -t
+        } else {
+            t
+        }
+    };
+    let c = T::one() / sqrt(t * t + T::one());
+    (c, t * c)
+}
+
+/// Applies the rotation to columns p and q of `m`.
+fn rotate_cols<T: Real>(m: &mut DMatrix<T>, p: usize, q: usize, c: T, s: T) {
+    for k in 0..m.nrows() {
+        let (xp, xq) = (m[(k, p)], m[(k, q)]);
+        m[(k, p)] = c * xp - s * xq;
+        m[(k, q)] = s * xp + c * xq;
+    }
+}
+
+/// Eigenvalues (ascending) and, when `want_vectors`, orthonormal
+/// eigenvectors (columns, in the same order) of the symmetric matrix `a`
+/// (which must be exactly symmetric and finite). `None` if the iteration
+/// did not converge within [`MAX_SWEEPS`].
+pub fn sym_eigen<T: Real>(
+    mut a: DMatrix<T>,
+    want_vectors: bool,
+) -> Option<(Vec<T>, Option<DMatrix<T>>)> {
+    let n = a.nrows();
+    let mut v = want_vectors.then(|| DMatrix::<T>::identity(n, n));
+    let eps = T::machine_eps();
+    let norm = sqrt(a.iter().fold(T::zero(), |s, x| s + *x * *x));
+    let nn = T::from_count(n.max(1));
+    let floor = eps * norm / nn;
+    let mut converged = false;
+    for _ in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = a[(p, q)];
+                let (app, aqq) = (a[(p, p)], a[(q, q)]);
+                let tol = (eps * sqrt(abs(app)) * sqrt(abs(aqq))).max(floor);
+                if abs(apq) <= tol {
+                    continue;
+                }
+                rotated = true;
+                let (c, s) = rotation(app, aqq, apq);
+                rotate_cols(&mut a, p, q, c, s);
+                // rows p and q (A is symmetric, so this is the transpose step)
+                for k in 0..n {
+                    let (xp, xq) = (a[(p, k)], a[(q, k)]);
+                    a[(p, k)] = c * xp - s * xq;
+                    a[(q, k)] = s * xp + c * xq;
+                }
+                a[(p, q)] = T::zero();
+                a[(q, p)] = T::zero();
+                if let Some(v) = v.as_mut() {
+                    rotate_cols(v, p, q, c, s);
+                }
+            }
+        }
+        if !rotated {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return None;
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| {
+        a[(i, i)]
+            .partial_cmp(&a[(j, j)])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let values = order.iter().map(|&i| a[(i, i)]).collect();
+    let vectors = v.map(|v| DMatrix::from_fn(n, n, |r, c| v[(r, order[c])]));
+    Some((values, vectors))
+}
+
+/// Extends orthonormal columns `q` (r x k, some possibly exactly zero and
+/// listed in `missing`) to orthonormal columns: each missing column is
+/// replaced by the unit vector, orthogonalised (twice) against all others,
+/// that keeps the largest norm; then `extra` more columns are appended the
+/// same way. Returns an r x (k + extra) matrix.
+pub fn complete_basis<T: Real>(q: &DMatrix<T>, missing: &[usize], extra: usize) -> DMatrix<T> {
+    let r = q.nrows();
+    let k = q.ncols();
+    let mut cols: Vec<Option<Vec<T>>> = (0..k)
+        .map(|c| {
+            if missing.contains(&c) {
+                None
+            } else {
+                Some(q.column(c).iter().copied().collect())
+            }
+        })
+        .collect();
+    cols.extend((0..extra).map(|_| None));
+    for slot in 0..cols.len() {
+        if cols[slot].is_some() {
+            continue;
+        }
+        let mut best: Option<(T, Vec<T>)> = None;
+        for e in 0..r {
+            let mut v = vec![T::zero(); r];
+            v[e] = T::one();
+            for _ in 0..2 {
+                for c in cols.iter().flatten() {
+                    let d = c.iter().zip(&v).fold(T::zero(), |s, (x, y)| s + *x * *y);
+                    for (vi, ci) in v.iter_mut().zip(c) {
+                        *vi -= d * *ci;
+                    }
+                }
+            }
+            let nrm = sqrt(v.iter().fold(T::zero(), |s, x| s + *x * *x));
+            let better = match &best {
+                Some((b, _)) => nrm > *b,
+                None => true,
+            };
+            if better {
+                best = Some((nrm, v));
+            }
+        }
+        if let Some((nrm, mut v)) = best {
+            if nrm > T::zero() {
+                for x in &mut v {
+                    *x /= nrm;
+                }
+                cols[slot] = Some(v);
+            }
+        }
+    }
+    DMatrix::from_fn(r, cols.len(), |i, j| {
+        cols[j].as_ref().map_or(T::zero(), |c| c[i])
+    })
+}
+
+/// Thin SVD of a finite m x n matrix: `(s, U, V)` with `s` descending
+/// (min(m, n) values), U m x min(m, n) and V n x min(m, n) with orthonormal
+/// columns, `A = U diag(s) V'`. One-sided (Hestenes) Jacobi on A or A'.
+/// `None` if the iteration did not converge within [`MAX_SWEEPS`].
+pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> {
+    let (m, n) = a.shape();
+    if m < n {
+        let (s, u, v) = svd(&a.transpose())?;
+        return Some((s, v, u));
+    }
+    // m >= n: orthogonalise the columns of W = A V.
+    let amax = a.iter().fold(T::zero(), |s, x| s.max(abs(*x)));
+    let scale = if amax > T::zero() { amax } else { T::one() };
+    let mut w = a / scale;
+    let mut v = DMatrix::<T>::identity(n, n);
+    let eps = T::machine_eps();
+    let mut converged = false;
+    for _ in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..n {
+            for q in p + 1..n {
+                let (mut alpha, mut beta, mut gamma) = (T::zero(), T::zero(), T::zero());
+                for k in 0..m {
+                    let (xp, xq) = (w[(k, p)], w[(k, q)]);
+                    alpha += xp * xp;
+                    beta += xq * xq;
+                    gamma += xp * xq;
+                }
+                if abs(gamma) <= eps * sqrt(alpha) * sqrt(beta) || gamma == T::zero() {
+                    continue;
+                }
+                rotated = true;
+                let (c, s) = rotation(alpha, beta, gamma);
+                rotate_cols(&mut w, p, q, c, s);
+                rotate_cols(&mut v, p, q, c, s);
+            }
+        }
+        if !rotated {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return None;
+    }
+    let norms: Vec<T> = (0..n)
+        .map(|j| sqrt(w.column(j).iter().fold(T::zero(), |s, x| s + *x * *x)))
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| {
+        norms[j]
+            .partial_cmp(&norms[i])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let s: Vec<T> = order.iter().map(|&j| norms[j] * scale).collect();
+    let mut missing = Vec::new();
+    let u0 = DMatrix::from_fn(m, n, |r, c| {
+        let j = order[c];
+        if norms[j] > T::zero() {
+            w[(r, j)] / norms[j]
+        } else {
+            T::zero()
+        }
+    });
+    for (c, &j) in order.iter().enumerate() {
+        if norms[j] == T::zero() {
+            missing.push(c);
+        }
+    }
+    let u = if missing.is_empty() {
+        u0
+    } else {
+        complete_basis(&u0, &missing, 0)
+    };
+    let v = DMatrix::from_fn(n, n, |r, c| v[(r, order[c])]);
+    Some((s, u, v))
+}
