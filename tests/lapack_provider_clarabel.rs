@@ -71,13 +71,16 @@ fn solve(
 
 // ---- ported from clarabel 0.11.1 tests/basic_sdp.rs ----
 
-fn basic_sdp_data() -> (
+/// (P, q, A, b, cones) of a conic problem.
+type Problem = (
     CscMatrix<f64>,
     Vec<f64>,
     CscMatrix<f64>,
     Vec<f64>,
     Vec<SupportedConeT<f64>>,
-) {
+);
+
+fn basic_sdp_data() -> Problem {
     let P = CscMatrix::identity(6);
     let A = CscMatrix::identity(6);
     let c = vec![0.0; 6];
@@ -339,8 +342,12 @@ fn lmi_lyapunov_4x4() {
     // Reference: solve (I kron A' + A' kron I) vec(P) = -vec(I).
     let kron = DMatrix::identity(n, n).kronecker(&Am.transpose())
         + Am.transpose().kronecker(&DMatrix::identity(n, n));
-    let rhs = -DMatrix::<f64>::identity(n, n).reshape_generic(nalgebra::Dyn(n * n), nalgebra::Const::<1>);
-    let p = kron.lu().solve(&rhs).expect("nonsingular Lyapunov operator");
+    let rhs =
+        -DMatrix::<f64>::identity(n, n).reshape_generic(nalgebra::Dyn(n * n), nalgebra::Const::<1>);
+    let p = kron
+        .lu()
+        .solve(&rhs)
+        .expect("nonsingular Lyapunov operator");
     let trace_ref: f64 = (0..n).map(|i| p[i * n + i]).sum();
     assert!(
         (s.info.cost_primal - trace_ref).abs() < 1e-5 * trace_ref.max(1.0),

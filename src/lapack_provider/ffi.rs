@@ -461,8 +461,7 @@ macro_rules! provider_symbols {
                         jz, rg, ul, n, lda, vl, vu, il, iu, ldz, lwork, liwork,
                     )?;
                     let work = view_mut(work, if plan.query { 1 } else { wlen(lwork) }, R, 17)?;
-                    let iwork =
-                        view_mut(iwork, if plan.query { 1 } else { wlen(liwork) }, R, 19)?;
+                    let iwork = view_mut(iwork, if plan.query { 1 } else { wlen(liwork) }, R, 19)?;
                     work[0] = <$T as super::Real>::from_count(plan.lwmin);
                     iwork[0] = i32::try_from(plan.liwmin).unwrap_or(i32::MAX);
                     if plan.query {

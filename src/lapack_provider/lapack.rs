@@ -122,6 +122,8 @@ pub fn potrs_check(
 
 /// Solves `A X = B` with the Cholesky factor from [`potrf`] (`?potrs`);
 /// X overwrites B. Only the `uplo` triangle of A is read.
+// Index loops mirror the LAPACK reference formulation.
+#[allow(clippy::needless_range_loop)]
 #[allow(clippy::too_many_arguments)]
 pub fn potrs<T: Real>(
     uplo: u8,
@@ -138,7 +140,13 @@ pub fn potrs<T: Real>(
     let upper = is_upper(uplo) == Some(true);
     let (n, nrhs, lda, ldb) = (dim(n), dim(nrhs), dim(lda), dim(ldb));
     // L(i, j) for i >= j, whichever triangle stores it.
-    let l = |i: usize, j: usize| if upper { a[j + i * lda] } else { a[i + j * lda] };
+    let l = |i: usize, j: usize| {
+        if upper {
+            a[j + i * lda]
+        } else {
+            a[i + j * lda]
+        }
+    };
     for c in 0..nrhs {
         let col = &mut b[c * ldb..c * ldb + n];
         // L y = b
@@ -194,6 +202,8 @@ pub fn gesv_check(
 /// by L and U, `ipiv` receives the 1-based pivot rows, B by X. An exactly
 /// zero pivot gives [`ProviderError::Singular`] (`INFO = i`) after the
 /// factorization completes, and B is left unsolved, as in LAPACK.
+// Index loops mirror the LAPACK reference formulation.
+#[allow(clippy::needless_range_loop)]
 #[allow(clippy::too_many_arguments)]
 pub fn gesv<T: Real>(
     n: i32,
@@ -403,10 +413,7 @@ pub struct EigPairs<T> {
 /// Computes the eigenpairs a validated `?syevr` call selects, reading only
 /// the named triangle of A (A is not modified). NaN/Inf entries give
 /// [`ProviderError::NoConvergence`] with `info = 1`.
-pub fn syevr_compute<T: Real>(
-    plan: &SyevrPlan<T>,
-    a: &[T],
-) -> Result<EigPairs<T>, ProviderError> {
+pub fn syevr_compute<T: Real>(plan: &SyevrPlan<T>, a: &[T]) -> Result<EigPairs<T>, ProviderError> {
     need("syevr", 5, a.len(), plan.a_len)?;
     let n = plan.n;
     let fail = ProviderError::NoConvergence {
@@ -422,7 +429,11 @@ pub fn syevr_compute<T: Real>(
     }
     let lda = plan.lda;
     let full = DMatrix::from_fn(n, n, |i, j| {
-        let (r, c) = if (i <= j) == plan.upper { (i, j) } else { (j, i) };
+        let (r, c) = if (i <= j) == plan.upper {
+            (i, j)
+        } else {
+            (j, i)
+        };
         a[r + c * lda]
     });
     if full.iter().any(|x| !x.is_finite()) {
@@ -523,9 +534,21 @@ pub fn syevr<T: Real>(
     iwork: &mut [i32],
     liwork: i32,
 ) -> Result<(), ProviderError> {
-    let plan = syevr_check(jobz, range, uplo, n, lda, vl, vu, il, iu, ldz, lwork, liwork)?;
-    need("syevr", 17, work.len(), if plan.query { 1 } else { dim(lwork) })?;
-    need("syevr", 19, iwork.len(), if plan.query { 1 } else { dim(liwork) })?;
+    let plan = syevr_check(
+        jobz, range, uplo, n, lda, vl, vu, il, iu, ldz, lwork, liwork,
+    )?;
+    need(
+        "syevr",
+        17,
+        work.len(),
+        if plan.query { 1 } else { dim(lwork) },
+    )?;
+    need(
+        "syevr",
+        19,
+        iwork.len(),
+        if plan.query { 1 } else { dim(liwork) },
+    )?;
     work[0] = T::from_count(plan.lwmin);
     iwork[0] = i32::try_from(plan.liwmin).unwrap_or(i32::MAX);
     if plan.query {

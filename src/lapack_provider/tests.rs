@@ -545,8 +545,26 @@ fn syevr_query_touches_only_work_and_iwork() {
         let (mut work, mut iwork) = ([0.0], [0]);
         let mut m = -5;
         let res = syevr(
-            b'V', b'A', b'U', n as i32, &a, n.max(1) as i32, 0.0, 0.0, 0, 0, -1.0, &mut m,
-            &mut w, &mut z, n.max(1) as i32, &mut isuppz, &mut work, -1, &mut iwork, -1,
+            b'V',
+            b'A',
+            b'U',
+            n as i32,
+            &a,
+            n.max(1) as i32,
+            0.0,
+            0.0,
+            0,
+            0,
+            -1.0,
+            &mut m,
+            &mut w,
+            &mut z,
+            n.max(1) as i32,
+            &mut isuppz,
+            &mut work,
+            -1,
+            &mut iwork,
+            -1,
         );
         assert_eq!(res, Ok(()));
         assert_eq!(work[0], (26 * n).max(1) as f64);
@@ -570,8 +588,26 @@ fn syevr_rejects_small_workspaces_and_bad_arguments() {
         let mut iwork = vec![0; liw.max(1)];
         let (mut w, mut z, mut isuppz, mut m) = (w.clone(), z.clone(), isuppz.clone(), m);
         syevr(
-            jobz, range, uplo, n, &a, lda, 1.0, 0.0, 3, 1, -1.0, &mut m, &mut w, &mut z, ldz,
-            &mut isuppz, &mut work, lw as i32, &mut iwork, liw as i32,
+            jobz,
+            range,
+            uplo,
+            n,
+            &a,
+            lda,
+            1.0,
+            0.0,
+            3,
+            1,
+            -1.0,
+            &mut m,
+            &mut w,
+            &mut z,
+            ldz,
+            &mut isuppz,
+            &mut work,
+            lw as i32,
+            &mut iwork,
+            liw as i32,
         )
         .map_err(|e| e.info())
     };
@@ -596,8 +632,26 @@ fn syevr_nan_input_is_an_error_not_a_hang() {
     let (mut w, mut z, mut isuppz, mut m) = (vec![0.0; 3], vec![0.0; 9], vec![0; 6], 0);
     let (mut work, mut iwork) = (vec![0.0; 78], vec![0; 30]);
     let res = syevr(
-        b'V', b'A', b'U', 3, &a, 3, 0.0, 0.0, 0, 0, -1.0, &mut m, &mut w, &mut z, 3,
-        &mut isuppz, &mut work, 78, &mut iwork, 30,
+        b'V',
+        b'A',
+        b'U',
+        3,
+        &a,
+        3,
+        0.0,
+        0.0,
+        0,
+        0,
+        -1.0,
+        &mut m,
+        &mut w,
+        &mut z,
+        3,
+        &mut isuppz,
+        &mut work,
+        78,
+        &mut iwork,
+        30,
     );
     assert_eq!(res.map_err(|e| e.info()), Err(1));
 }
@@ -630,18 +684,70 @@ fn argument_errors_follow_xerbla_positions() {
     let a = [1.0; 16];
     let mut c = [0.0; 16];
     let e = |r: Result<(), ProviderError>| r.map_err(|e| e.info());
-    assert_eq!(e(gemm(b'X', b'N', 2, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 2)), Err(-1));
-    assert_eq!(e(gemm(b'N', b'X', 2, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 2)), Err(-2));
-    assert_eq!(e(gemm(b'N', b'N', -1, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 2)), Err(-3));
-    assert_eq!(e(gemm(b'N', b'N', 2, 2, 2, 1.0, &a, 1, &a, 2, 0.0, &mut c, 2)), Err(-8));
-    assert_eq!(e(gemm(b'N', b'N', 2, 2, 2, 1.0, &a, 2, &a, 1, 0.0, &mut c, 2)), Err(-10));
-    assert_eq!(e(gemm(b'N', b'N', 2, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 1)), Err(-13));
-    assert_eq!(e(gemm(b'N', b'N', 4, 4, 4, 1.0, &a[..15], 4, &a, 4, 0.0, &mut c, 4)), Err(-7));
-    assert_eq!(e(syrk(b'X', b'N', 2, 2, 1.0, &a, 2, 0.0, &mut c, 2)), Err(-1));
-    assert_eq!(e(syrk(b'U', b'N', 2, 2, 1.0, &a, 1, 0.0, &mut c, 2)), Err(-7));
-    assert_eq!(e(syrk(b'U', b'N', 2, 2, 1.0, &a, 2, 0.0, &mut c, 1)), Err(-10));
-    assert_eq!(e(syr2k(b'U', b'N', 2, 2, 1.0, &a, 2, &a, 1, 0.0, &mut c, 2)), Err(-9));
-    assert_eq!(e(syr2k(b'U', b'N', 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 1)), Err(-12));
+    assert_eq!(
+        e(gemm(b'X', b'N', 2, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 2)),
+        Err(-1)
+    );
+    assert_eq!(
+        e(gemm(b'N', b'X', 2, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 2)),
+        Err(-2)
+    );
+    assert_eq!(
+        e(gemm(
+            b'N', b'N', -1, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 2
+        )),
+        Err(-3)
+    );
+    assert_eq!(
+        e(gemm(b'N', b'N', 2, 2, 2, 1.0, &a, 1, &a, 2, 0.0, &mut c, 2)),
+        Err(-8)
+    );
+    assert_eq!(
+        e(gemm(b'N', b'N', 2, 2, 2, 1.0, &a, 2, &a, 1, 0.0, &mut c, 2)),
+        Err(-10)
+    );
+    assert_eq!(
+        e(gemm(b'N', b'N', 2, 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 1)),
+        Err(-13)
+    );
+    assert_eq!(
+        e(gemm(
+            b'N',
+            b'N',
+            4,
+            4,
+            4,
+            1.0,
+            &a[..15],
+            4,
+            &a,
+            4,
+            0.0,
+            &mut c,
+            4
+        )),
+        Err(-7)
+    );
+    assert_eq!(
+        e(syrk(b'X', b'N', 2, 2, 1.0, &a, 2, 0.0, &mut c, 2)),
+        Err(-1)
+    );
+    assert_eq!(
+        e(syrk(b'U', b'N', 2, 2, 1.0, &a, 1, 0.0, &mut c, 2)),
+        Err(-7)
+    );
+    assert_eq!(
+        e(syrk(b'U', b'N', 2, 2, 1.0, &a, 2, 0.0, &mut c, 1)),
+        Err(-10)
+    );
+    assert_eq!(
+        e(syr2k(b'U', b'N', 2, 2, 1.0, &a, 2, &a, 1, 0.0, &mut c, 2)),
+        Err(-9)
+    );
+    assert_eq!(
+        e(syr2k(b'U', b'N', 2, 2, 1.0, &a, 2, &a, 2, 0.0, &mut c, 1)),
+        Err(-12)
+    );
     let mut m = [4.0, 0.0, 0.0, 4.0];
     assert_eq!(e(potrf(b'X', 2, &mut m, 2)), Err(-1));
     assert_eq!(e(potrf(b'L', -1, &mut m, 2)), Err(-2));
@@ -651,20 +757,154 @@ fn argument_errors_follow_xerbla_positions() {
     assert_eq!(e(potrs(b'L', 2, 2, &m, 2, &mut b, 1)), Err(-7));
     let (mut s, mut u, mut vt, mut w) = ([0.0; 2], [0.0; 4], [0.0; 4], [0.0; 100]);
     let mut am = [1.0, 2.0, 3.0, 4.0];
-    assert_eq!(e(gesdd(b'X', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 100, &mut [])), Err(-1));
-    assert_eq!(e(gesdd(b'S', 2, 2, &mut am, 1, &mut s, &mut u, 2, &mut vt, 2, &mut w, 100, &mut [])), Err(-5));
-    assert_eq!(e(gesdd(b'S', 2, 2, &mut am, 2, &mut s, &mut u, 1, &mut vt, 2, &mut w, 100, &mut [])), Err(-8));
-    assert_eq!(e(gesdd(b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 1, &mut w, 100, &mut [])), Err(-10));
+    assert_eq!(
+        e(gesdd(
+            b'X',
+            2,
+            2,
+            &mut am,
+            2,
+            &mut s,
+            &mut u,
+            2,
+            &mut vt,
+            2,
+            &mut w,
+            100,
+            &mut []
+        )),
+        Err(-1)
+    );
+    assert_eq!(
+        e(gesdd(
+            b'S',
+            2,
+            2,
+            &mut am,
+            1,
+            &mut s,
+            &mut u,
+            2,
+            &mut vt,
+            2,
+            &mut w,
+            100,
+            &mut []
+        )),
+        Err(-5)
+    );
+    assert_eq!(
+        e(gesdd(
+            b'S',
+            2,
+            2,
+            &mut am,
+            2,
+            &mut s,
+            &mut u,
+            1,
+            &mut vt,
+            2,
+            &mut w,
+            100,
+            &mut []
+        )),
+        Err(-8)
+    );
+    assert_eq!(
+        e(gesdd(
+            b'S',
+            2,
+            2,
+            &mut am,
+            2,
+            &mut s,
+            &mut u,
+            2,
+            &mut vt,
+            1,
+            &mut w,
+            100,
+            &mut []
+        )),
+        Err(-10)
+    );
     // minimum for jobz = 'S', mn = 2: 4*4 + 14 = 30
-    assert_eq!(e(gesdd(b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 29, &mut [])), Err(-12));
-    assert_eq!(e(gesdd(b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 30, &mut [])), Ok(()));
+    assert_eq!(
+        e(gesdd(
+            b'S',
+            2,
+            2,
+            &mut am,
+            2,
+            &mut s,
+            &mut u,
+            2,
+            &mut vt,
+            2,
+            &mut w,
+            29,
+            &mut []
+        )),
+        Err(-12)
+    );
+    assert_eq!(
+        e(gesdd(
+            b'S',
+            2,
+            2,
+            &mut am,
+            2,
+            &mut s,
+            &mut u,
+            2,
+            &mut vt,
+            2,
+            &mut w,
+            30,
+            &mut []
+        )),
+        Ok(())
+    );
     let mut am = [1.0, 2.0, 3.0, 4.0];
     // gesvd minimum: max(3*2 + 2, 5*2) = 10
-    assert_eq!(e(gesvd(b'S', b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 9)), Err(-13));
-    assert_eq!(e(gesvd(b'S', b'X', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 10)), Err(-2));
-    assert_eq!(e(gesvd(b'S', b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 10)), Ok(()));
+    assert_eq!(
+        e(gesvd(
+            b'S', b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 9
+        )),
+        Err(-13)
+    );
+    assert_eq!(
+        e(gesvd(
+            b'S', b'X', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 10
+        )),
+        Err(-2)
+    );
+    assert_eq!(
+        e(gesvd(
+            b'S', b'S', 2, 2, &mut am, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 10
+        )),
+        Ok(())
+    );
     let mut nan = [f64::NAN, 0.0, 0.0, 1.0];
-    assert_eq!(e(gesdd(b'S', 2, 2, &mut nan, 2, &mut s, &mut u, 2, &mut vt, 2, &mut w, 30, &mut [])), Err(-4));
+    assert_eq!(
+        e(gesdd(
+            b'S',
+            2,
+            2,
+            &mut nan,
+            2,
+            &mut s,
+            &mut u,
+            2,
+            &mut vt,
+            2,
+            &mut w,
+            30,
+            &mut []
+        )),
+        Err(-4)
+    );
     let mut sing = [1.0, 2.0, 2.0, 4.0];
     let mut ipiv = [0; 2];
     assert_eq!(e(gesv(2, 1, &mut sing, 2, &mut ipiv, &mut b, 2)), Err(2));
@@ -677,7 +917,9 @@ fn errors_have_messages_and_codes() {
         position: 3,
     };
     assert_eq!(e.info(), -3);
-    assert!(e.to_string().starts_with("illegal argument to dgemm: expected"));
+    assert!(e
+        .to_string()
+        .starts_with("illegal argument to dgemm: expected"));
     let p = ProviderError::Panicked { routine: "x" };
     assert_eq!(p.info(), PANIC_INFO);
 }
@@ -732,9 +974,27 @@ mod ffi_layer {
                 // LAPACK requires for these arguments.
                 unsafe {
                     dsyevr_(
-                        &ch(jobz), &ch(b'A'), &ch(b'U'), &n, a.as_mut_ptr(), &n, &0.0, &0.0, &0,
-                        &0, &-1.0, &mut m, w.as_mut_ptr(), zp, &n, isuppz.as_mut_ptr(),
-                        work.as_mut_ptr(), &lwork, iwork.as_mut_ptr(), &liwork, &mut info,
+                        &ch(jobz),
+                        &ch(b'A'),
+                        &ch(b'U'),
+                        &n,
+                        a.as_mut_ptr(),
+                        &n,
+                        &0.0,
+                        &0.0,
+                        &0,
+                        &0,
+                        &-1.0,
+                        &mut m,
+                        w.as_mut_ptr(),
+                        zp,
+                        &n,
+                        isuppz.as_mut_ptr(),
+                        work.as_mut_ptr(),
+                        &lwork,
+                        iwork.as_mut_ptr(),
+                        &liwork,
+                        &mut info,
                     );
                 }
                 assert_eq!(info, 0);
@@ -785,15 +1045,37 @@ mod ffi_layer {
                 unsafe {
                     if qr {
                         dgesvd_(
-                            &ch(b'S'), &ch(b'S'), &m, &n, a.as_mut_ptr(), &m, s.as_mut_ptr(),
-                            u.as_mut_ptr(), &m, vt.as_mut_ptr(), &n, work.as_mut_ptr(), &lwork,
+                            &ch(b'S'),
+                            &ch(b'S'),
+                            &m,
+                            &n,
+                            a.as_mut_ptr(),
+                            &m,
+                            s.as_mut_ptr(),
+                            u.as_mut_ptr(),
+                            &m,
+                            vt.as_mut_ptr(),
+                            &n,
+                            work.as_mut_ptr(),
+                            &lwork,
                             &mut info,
                         );
                     } else {
                         dgesdd_(
-                            &ch(b'S'), &m, &n, a.as_mut_ptr(), &m, s.as_mut_ptr(), u.as_mut_ptr(),
-                            &m, vt.as_mut_ptr(), &n, work.as_mut_ptr(), &lwork,
-                            iwork.as_mut_ptr(), &mut info,
+                            &ch(b'S'),
+                            &m,
+                            &n,
+                            a.as_mut_ptr(),
+                            &m,
+                            s.as_mut_ptr(),
+                            u.as_mut_ptr(),
+                            &m,
+                            vt.as_mut_ptr(),
+                            &n,
+                            work.as_mut_ptr(),
+                            &lwork,
+                            iwork.as_mut_ptr(),
+                            &mut info,
                         );
                     }
                 }
@@ -825,7 +1107,18 @@ mod ffi_layer {
         let mut c = vec![SENTINEL; 25];
         // SAFETY: 5 x 5 buffers with leading dimension 5.
         unsafe {
-            dsyrk_(&ch(b'U'), &ch(b'N'), &n, &n, &1.0, a.as_ptr(), &n, &0.0, c.as_mut_ptr(), &n);
+            dsyrk_(
+                &ch(b'U'),
+                &ch(b'N'),
+                &n,
+                &n,
+                &1.0,
+                a.as_ptr(),
+                &n,
+                &0.0,
+                c.as_mut_ptr(),
+                &n,
+            );
         }
         let aat = &am * am.transpose();
         for j in 0..5 {
@@ -841,8 +1134,18 @@ mod ffi_layer {
         // SAFETY: as above.
         unsafe {
             dsyr2k_(
-                &ch(b'U'), &ch(b'N'), &n, &n, &0.5, a.as_ptr(), &n, b.as_ptr(), &n, &0.0,
-                c.as_mut_ptr(), &n,
+                &ch(b'U'),
+                &ch(b'N'),
+                &n,
+                &n,
+                &0.5,
+                a.as_ptr(),
+                &n,
+                b.as_ptr(),
+                &n,
+                &0.0,
+                c.as_mut_ptr(),
+                &n,
             );
         }
         let sym = (&am * bm.transpose() + &bm * am.transpose()) * 0.5;
@@ -856,12 +1159,31 @@ mod ffi_layer {
             // SAFETY: as above.
             unsafe {
                 dgemm_(
-                    &ch(ta), &ch(tb), &n, &n, &n, &1.0, a.as_ptr(), &n, b.as_ptr(), &n, &0.0,
-                    c.as_mut_ptr(), &n,
+                    &ch(ta),
+                    &ch(tb),
+                    &n,
+                    &n,
+                    &n,
+                    &1.0,
+                    a.as_ptr(),
+                    &n,
+                    b.as_ptr(),
+                    &n,
+                    &0.0,
+                    c.as_mut_ptr(),
+                    &n,
                 );
             }
-            let opa = if ta == b'T' { am.transpose() } else { am.clone() };
-            let opb = if tb == b'T' { bm.transpose() } else { bm.clone() };
+            let opa = if ta == b'T' {
+                am.transpose()
+            } else {
+                am.clone()
+            };
+            let opb = if tb == b'T' {
+                bm.transpose()
+            } else {
+                bm.clone()
+            };
             let want = opa * opb;
             for j in 0..5 {
                 for i in 0..5 {
@@ -878,7 +1200,18 @@ mod ffi_layer {
         let mut x = vec![1.0; 10];
         let two = 2;
         // SAFETY: L is 5 x 5, B is 5 x 2, leading dimensions 5.
-        unsafe { dpotrs_(&ch(b'L'), &n, &two, l.as_ptr(), &n, x.as_mut_ptr(), &n, &mut info) };
+        unsafe {
+            dpotrs_(
+                &ch(b'L'),
+                &n,
+                &two,
+                l.as_ptr(),
+                &n,
+                x.as_mut_ptr(),
+                &n,
+                &mut info,
+            )
+        };
         assert_eq!(info, 0);
         let xm = to_dmatrix(&x, 5, 2, 5);
         assert!((&spd * xm - DMatrix::from_element(5, 2, 1.0)).amax() < 1e-12);
@@ -899,7 +1232,18 @@ mod ffi_layer {
         let mut spd = vec![0.0f32; 16];
         // SAFETY: 4 x 4 buffers with leading dimension 4.
         unsafe {
-            ssyrk_(&ch(b'L'), &ch(b'T'), &n, &n, &1.0, a.as_ptr(), &n, &0.0, spd.as_mut_ptr(), &n);
+            ssyrk_(
+                &ch(b'L'),
+                &ch(b'T'),
+                &n,
+                &n,
+                &1.0,
+                a.as_ptr(),
+                &n,
+                &0.0,
+                spd.as_mut_ptr(),
+                &n,
+            );
         }
         for i in 0..4 {
             spd[i + 4 * i] += 4.0;
@@ -911,9 +1255,27 @@ mod ffi_layer {
         // SAFETY: buffers sized for n = 4 with jobz = 'V'.
         unsafe {
             ssyevr_(
-                &ch(b'V'), &ch(b'A'), &ch(b'L'), &n, spd.as_mut_ptr(), &n, &0.0, &0.0, &0, &0,
-                &-1.0, &mut m, w.as_mut_ptr(), z.as_mut_ptr(), &n, isuppz.as_mut_ptr(),
-                work.as_mut_ptr(), &104, iwork.as_mut_ptr(), &40, &mut info,
+                &ch(b'V'),
+                &ch(b'A'),
+                &ch(b'L'),
+                &n,
+                spd.as_mut_ptr(),
+                &n,
+                &0.0,
+                &0.0,
+                &0,
+                &0,
+                &-1.0,
+                &mut m,
+                w.as_mut_ptr(),
+                z.as_mut_ptr(),
+                &n,
+                isuppz.as_mut_ptr(),
+                work.as_mut_ptr(),
+                &104,
+                iwork.as_mut_ptr(),
+                &40,
+                &mut info,
             );
         }
         assert_eq!((info, m), (0, 4));
@@ -933,12 +1295,26 @@ mod ffi_layer {
         let mut s = vec![0.0f32; 4];
         let (mut u, mut vt) = (vec![0.0f32; 16], vec![0.0f32; 16]);
         let mut work = vec![0.0f32; 200];
-        let mut sa: Vec<f32> = (0..16).map(|k| spd[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)]).collect();
+        let mut sa: Vec<f32> = (0..16)
+            .map(|k| spd[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)])
+            .collect();
         // SAFETY: 4 x 4 buffers, work of 200 >= minimum.
         unsafe {
             sgesdd_(
-                &ch(b'S'), &n, &n, sa.as_mut_ptr(), &n, s.as_mut_ptr(), u.as_mut_ptr(), &n,
-                vt.as_mut_ptr(), &n, work.as_mut_ptr(), &200, [0i32; 32].as_mut_ptr(), &mut info,
+                &ch(b'S'),
+                &n,
+                &n,
+                sa.as_mut_ptr(),
+                &n,
+                s.as_mut_ptr(),
+                u.as_mut_ptr(),
+                &n,
+                vt.as_mut_ptr(),
+                &n,
+                work.as_mut_ptr(),
+                &200,
+                [0i32; 32].as_mut_ptr(),
+                &mut info,
             );
         }
         assert_eq!(info, 0);
@@ -951,13 +1327,49 @@ mod ffi_layer {
         let one = 1;
         // SAFETY: 4 x 4 matrix, vectors of 4 with unit stride.
         unsafe {
-            sgemv_(&ch(b'N'), &n, &n, &1.0, a.as_ptr(), &n, x.as_ptr(), &one, &0.0, y.as_mut_ptr(), &one);
-            ssymv_(&ch(b'L'), &n, &1.0, spd.as_ptr(), &n, x.as_ptr(), &one, &0.0, y.as_mut_ptr(), &one);
+            sgemv_(
+                &ch(b'N'),
+                &n,
+                &n,
+                &1.0,
+                a.as_ptr(),
+                &n,
+                x.as_ptr(),
+                &one,
+                &0.0,
+                y.as_mut_ptr(),
+                &one,
+            );
+            ssymv_(
+                &ch(b'L'),
+                &n,
+                &1.0,
+                spd.as_ptr(),
+                &n,
+                x.as_ptr(),
+                &one,
+                &0.0,
+                y.as_mut_ptr(),
+                &one,
+            );
         }
         let mut ipiv = vec![0; 4];
-        let mut lu: Vec<f32> = (0..16).map(|k| spd[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)]).collect();
+        let mut lu: Vec<f32> = (0..16)
+            .map(|k| spd[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)])
+            .collect();
         // SAFETY: 4 x 4 matrix, 4 x 1 rhs, 4 pivots.
-        unsafe { sgesv_(&n, &one, lu.as_mut_ptr(), &n, ipiv.as_mut_ptr(), y.as_mut_ptr(), &n, &mut info) };
+        unsafe {
+            sgesv_(
+                &n,
+                &one,
+                lu.as_mut_ptr(),
+                &n,
+                ipiv.as_mut_ptr(),
+                y.as_mut_ptr(),
+                &n,
+                &mut info,
+            )
+        };
         assert_eq!(info, 0);
         for v in &mut x {
             *v -= 1.0;
@@ -987,8 +1399,10 @@ fn jacobi_residuals_are_lapack_level() {
         let v = v.transpose();
         let rec = &u * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(sv)) * &v;
         worst = worst.max((rec - &am).amax());
-        worst_o = worst_o.max((u.transpose() * &u - DMatrix::identity(u.ncols(), u.ncols())).amax());
-        worst_o = worst_o.max((&v * v.transpose() - DMatrix::identity(v.nrows(), v.nrows())).amax());
+        worst_o =
+            worst_o.max((u.transpose() * &u - DMatrix::identity(u.ncols(), u.ncols())).amax());
+        worst_o =
+            worst_o.max((&v * v.transpose() - DMatrix::identity(v.nrows(), v.nrows())).amax());
     }
     let mut we: f64 = 0.0;
     for seed in 0..150u64 {
