@@ -71,13 +71,16 @@ fn solve(
 
 // ---- ported from clarabel 0.11.1 tests/basic_sdp.rs ----
 
-fn basic_sdp_data() -> (
+/// (P, q, A, b, cones) of a conic problem.
+type Problem = (
     CscMatrix<f64>,
     Vec<f64>,
     CscMatrix<f64>,
     Vec<f64>,
     Vec<SupportedConeT<f64>>,
-) {
+);
+
+fn basic_sdp_data() -> Problem {
     let P = CscMatrix::identity(6);
     let A = CscMatrix::identity(6);
     let c = vec![0.0; 6];
