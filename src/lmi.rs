@@ -35,7 +35,8 @@ pub use program::{
 };
 pub use run::{build_program, certify_stage, dedup_plan, solve_all, solve_robot, SolveOptions};
 pub use solution::{
-    Infeasibility, InstanceWeight, LmiCheck, RobotSolution, SolverRun, Source, Status, Suggestion,
+    solutions_json, solutions_text, Infeasibility, InstanceWeight, LmiCheck, RobotSolution,
+    SolverRun, Source, Status, Suggestion,
 };
 pub use standard::{standard_form, BlockKind, StandardForm, StdBlock};
 

@@ -371,3 +371,20 @@ fn json_gains_pass_the_independent_recheck() {
         assert!(e18 <= -arm.margin && e19 <= -arm.margin && e20 >= arm.margin);
     }
 }
+
+#[test]
+fn solutions_json_wraps_robots_in_order() {
+    let arms = common::paper_arms();
+    let sols: Vec<RobotSolution> = solve_all(&arms, SolveOptions::default())
+        .into_iter()
+        .map(|s| s.expect("solve"))
+        .collect();
+    let v = solutions_json(&sols);
+    let robots = v["robots"].as_array().expect("robots");
+    assert_eq!(robots.len(), 3);
+    assert_eq!(robots[2]["name"], "arm3");
+    assert!(robots.iter().all(|r| r["status"] == "certified"));
+    assert!(sols.iter().all(|s| !s.status.is_failure()));
+    let text = solutions_text(&sols);
+    assert_eq!(text.matches("robot arm").count(), 3);
+}

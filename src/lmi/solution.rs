@@ -365,3 +365,26 @@ impl RobotSolution {
         o
     }
 }
+
+/// `{"robots": [...]}` for a list of solutions (the `syncc solve --format json`
+/// document of issue 4), in the given order.
+pub fn solutions_json(solutions: &[RobotSolution]) -> serde_json::Value {
+    serde_json::json!({ "robots": solutions })
+}
+
+/// The text of several solutions, separated by blank lines, in the given order.
+pub fn solutions_text(solutions: &[RobotSolution]) -> String {
+    solutions
+        .iter()
+        .map(RobotSolution::to_text)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+impl Status {
+    /// Whether this status should make the CLI exit with the "LMIs infeasible
+    /// or violated" code (every status but `certified`; `solver_failed` too).
+    pub fn is_failure(self) -> bool {
+        self != Status::Certified
+    }
+}
