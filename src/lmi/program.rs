@@ -601,7 +601,7 @@ pub fn build_stage2(
 }
 
 /// Build H from stage-1 unknown values.
-pub fn h_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
+pub(crate) fn h_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
     let mut h = DMatrix::zeros(n, n);
     for (k, u) in stage.unknowns.iter().enumerate() {
         if let UnknownKind::H(i, j) = u.kind {
@@ -614,7 +614,7 @@ pub fn h_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
 }
 
 /// Build Ks from stage-2 unknown values.
-pub fn ks_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
+pub(crate) fn ks_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
     let mut ks = DMatrix::zeros(n, n);
     for (k, u) in stage.unknowns.iter().enumerate() {
         if let UnknownKind::Ks(i, j) = u.kind {
@@ -625,7 +625,7 @@ pub fn ks_from(stage: &StageProgram, x: &[f64], n: usize) -> DMatrix<f64> {
 }
 
 /// Stage-1 unknown values for a given H (and gamma2 / slack set to `gamma2` / 0).
-pub fn x_from_h(stage: &StageProgram, h: &DMatrix<f64>, gamma2: f64) -> Vec<f64> {
+pub(crate) fn x_from_h(stage: &StageProgram, h: &DMatrix<f64>, gamma2: f64) -> Vec<f64> {
     stage
         .unknowns
         .iter()
@@ -638,7 +638,7 @@ pub fn x_from_h(stage: &StageProgram, h: &DMatrix<f64>, gamma2: f64) -> Vec<f64>
 }
 
 /// Stage-2 unknown values for a given Ks (other unknowns 0).
-pub fn x_from_ks(stage: &StageProgram, ks: &DMatrix<f64>) -> Vec<f64> {
+pub(crate) fn x_from_ks(stage: &StageProgram, ks: &DMatrix<f64>) -> Vec<f64> {
     stage
         .unknowns
         .iter()
