@@ -71,3 +71,30 @@ proptest! {
         prop_assert!(lmax(&schur19) < 0.0);
     }
 }
+
+#[test]
+fn three_joint_robot_is_certified() {
+    // The construction is not tied to n = 2: a 3-joint robot with a
+    // non-isotropic K and four positive definite vertex matrices.
+    let k = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![6.0, 7.0, 8.0]));
+    let w = DMatrix::<f64>::identity(3, 3) * 3.0;
+    let vertices = (0..4)
+        .map(|v| {
+            let a = DMatrix::from_fn(3, 3, |i, j| ((i + 2 * j + v) % 5) as f64 * 0.1);
+            VertexInput {
+                index: v,
+                atom_values: vec![("q".into(), v as f64)],
+                d: &a * a.transpose() + DMatrix::identity(3, 3),
+            }
+        })
+        .collect();
+    let arm = RobotLmiInput::new("r3", 0.75, k, w.clone(), w.clone(), w, 3, vertices);
+    let sol = solve_robot(&arm, SolveOptions::default()).expect("solve");
+    assert_eq!(sol.status, Status::Certified, "{}", sol.to_text());
+    assert_eq!(sol.lmis.len(), 1 + 4 + 1);
+    let c19 = sol.lmis.iter().find(|c| c.eq == "19").expect("19");
+    assert_eq!(c19.size, 12);
+    let p = build_program(&arm, SolveOptions::default()).expect("program");
+    assert_eq!(p.stage1.unknowns.len(), 6 + 1);
+    assert_eq!(p.stage2.expect("stage 2").unknowns.len(), 9 + 1);
+}
