@@ -388,3 +388,20 @@ fn solutions_json_wraps_robots_in_order() {
     let text = solutions_text(&sols);
     assert_eq!(text.matches("robot arm").count(), 3);
 }
+
+#[test]
+fn infeasible_stage_two_is_explained() {
+    // With H = 2I fixed and J = -(2/3) I, H1'J Ks + H Ks = 0: the S block of
+    // (19) is the constant H1'H2 + (H1'H2)' = 18 I > 0, so no Ks exists.
+    let mut arm = common::paper_arms().remove(1);
+    arm.fixed_h = Some(DMatrix::identity(2, 2) * 2.0);
+    arm.j = DMatrix::identity(2, 2) * (-2.0 / 3.0);
+    let sol = solve_robot(&arm, SolveOptions::default()).expect("solve");
+    assert_eq!(sol.status, Status::Infeasible, "{}", sol.to_text());
+    assert!(sol.lmis.iter().filter(|c| c.stage == 1).all(|c| c.holds));
+    let inf = sol.infeasibility.as_ref().expect("explanation");
+    assert_eq!(inf.stage, 2);
+    assert_eq!(inf.ranked.len(), 1);
+    assert_eq!(inf.ranked[0].eq, "19");
+    assert_eq!(inf.suggestion, Suggestion::ChangeWeights { degree: 2 });
+}
