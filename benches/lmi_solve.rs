@@ -2,7 +2,11 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
-use syncc::lmi::{solve_all, solve_robot, Objective, RobotLmiInput, SolveOptions, VertexInput};
+use syncc::lmi::solve::solve_standard;
+use syncc::lmi::{
+    build_stage1, certify_stage, solve_all, solve_robot, standard_form, Gamma2, Objective,
+    RobotLmiInput, SolveOptions, VertexInput,
+};
 
 fn inertia(m1: f64, m2: f64, l1: f64, l2: f64, c2: f64) -> DMatrix<f64> {
     let lc = 0.3;
@@ -42,6 +46,22 @@ fn arm(name: &str, m: [f64; 2]) -> RobotLmiInput {
 
 fn bench(c: &mut Criterion) {
     let a1 = arm("arm1", [10.0, 12.0]);
+    // The parts of one stage-1 solve: build, Clarabel, certificate.
+    let g2 = a1.gamma * a1.gamma;
+    c.bench_function("lmi_part_build_stage1", |b| {
+        b.iter(|| build_stage1(&a1, Gamma2::Fixed(g2), true))
+    });
+    if let Ok(stage) = build_stage1(&a1, Gamma2::Fixed(g2), true) {
+        let form = standard_form(&stage);
+        c.bench_function("lmi_part_clarabel_stage1", |b| {
+            b.iter(|| solve_standard(&form, false))
+        });
+        if let Ok(raw) = solve_standard(&form, false) {
+            c.bench_function("lmi_part_certify_stage1", |b| {
+                b.iter(|| certify_stage(&stage, &raw.x))
+            });
+        }
+    }
     c.bench_function("lmi_solve_one_arm_feasible", |b| {
         b.iter(|| solve_robot(&a1, SolveOptions::default()))
     });

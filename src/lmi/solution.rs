@@ -337,7 +337,12 @@ impl RobotSolution {
         if let Some(inf) = &self.infeasibility {
             let _ = writeln!(o, "  infeasible: stage {}", inf.stage);
             if let Some(b) = inf.best_margin {
-                let _ = writeln!(o, "    best achievable margin: {b:.4e}");
+                let note = if b > 0.0 {
+                    "the strict LMIs hold with a smaller margin"
+                } else {
+                    "not positive: no strictly feasible point"
+                };
+                let _ = writeln!(o, "    best achievable margin: {b:.4e} ({note})");
             }
             let _ = writeln!(
                 o,
