@@ -31,6 +31,12 @@ pub mod lapack;
 #[cfg(not(feature = "system-blas"))]
 mod ffi;
 
+// With `system-blas`, the symbols come from the system OpenBLAS (which
+// bundles LAPACK); this empty block only carries the link request.
+#[cfg(feature = "system-blas")]
+#[link(name = "openblas")]
+extern "C" {}
+
 #[cfg(test)]
 mod tests;
 

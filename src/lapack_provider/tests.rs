@@ -926,18 +926,219 @@ fn errors_have_messages_and_codes() {
 
 // --------------------------------------------------------------- FFI layer ---
 
-#[cfg(not(feature = "system-blas"))]
+/// Tests of the Fortran-ABI symbols, declared here as a caller (Clarabel's
+/// `blas-sys`/`lapack-sys`) declares them: they run against this provider by
+/// default and against the system library with `--features system-blas`.
 mod ffi_layer {
-    use super::super::ffi::*;
     use super::*;
     use std::ffi::c_char;
+
+    type C = c_char;
+    extern "C" {
+        fn dgemm_(
+            ta: *const C,
+            tb: *const C,
+            m: *const i32,
+            n: *const i32,
+            k: *const i32,
+            alpha: *const f64,
+            a: *const f64,
+            lda: *const i32,
+            b: *const f64,
+            ldb: *const i32,
+            beta: *const f64,
+            c: *mut f64,
+            ldc: *const i32,
+        );
+        fn dsyrk_(
+            uplo: *const C,
+            trans: *const C,
+            n: *const i32,
+            k: *const i32,
+            alpha: *const f64,
+            a: *const f64,
+            lda: *const i32,
+            beta: *const f64,
+            c: *mut f64,
+            ldc: *const i32,
+        );
+        fn dsyr2k_(
+            uplo: *const C,
+            trans: *const C,
+            n: *const i32,
+            k: *const i32,
+            alpha: *const f64,
+            a: *const f64,
+            lda: *const i32,
+            b: *const f64,
+            ldb: *const i32,
+            beta: *const f64,
+            c: *mut f64,
+            ldc: *const i32,
+        );
+        fn dpotrf_(uplo: *const C, n: *const i32, a: *mut f64, lda: *const i32, info: *mut i32);
+        fn dpotrs_(
+            uplo: *const C,
+            n: *const i32,
+            nrhs: *const i32,
+            a: *const f64,
+            lda: *const i32,
+            b: *mut f64,
+            ldb: *const i32,
+            info: *mut i32,
+        );
+        fn dsyevr_(
+            jobz: *const C,
+            range: *const C,
+            uplo: *const C,
+            n: *const i32,
+            a: *mut f64,
+            lda: *const i32,
+            vl: *const f64,
+            vu: *const f64,
+            il: *const i32,
+            iu: *const i32,
+            abstol: *const f64,
+            m: *mut i32,
+            w: *mut f64,
+            z: *mut f64,
+            ldz: *const i32,
+            isuppz: *mut i32,
+            work: *mut f64,
+            lwork: *const i32,
+            iwork: *mut i32,
+            liwork: *const i32,
+            info: *mut i32,
+        );
+        fn dgesdd_(
+            jobz: *const C,
+            m: *const i32,
+            n: *const i32,
+            a: *mut f64,
+            lda: *const i32,
+            s: *mut f64,
+            u: *mut f64,
+            ldu: *const i32,
+            vt: *mut f64,
+            ldvt: *const i32,
+            work: *mut f64,
+            lwork: *const i32,
+            iwork: *mut i32,
+            info: *mut i32,
+        );
+        fn dgesvd_(
+            jobu: *const C,
+            jobvt: *const C,
+            m: *const i32,
+            n: *const i32,
+            a: *mut f64,
+            lda: *const i32,
+            s: *mut f64,
+            u: *mut f64,
+            ldu: *const i32,
+            vt: *mut f64,
+            ldvt: *const i32,
+            work: *mut f64,
+            lwork: *const i32,
+            info: *mut i32,
+        );
+        fn ssyrk_(
+            uplo: *const C,
+            trans: *const C,
+            n: *const i32,
+            k: *const i32,
+            alpha: *const f32,
+            a: *const f32,
+            lda: *const i32,
+            beta: *const f32,
+            c: *mut f32,
+            ldc: *const i32,
+        );
+        fn spotrf_(uplo: *const C, n: *const i32, a: *mut f32, lda: *const i32, info: *mut i32);
+        fn ssyevr_(
+            jobz: *const C,
+            range: *const C,
+            uplo: *const C,
+            n: *const i32,
+            a: *mut f32,
+            lda: *const i32,
+            vl: *const f32,
+            vu: *const f32,
+            il: *const i32,
+            iu: *const i32,
+            abstol: *const f32,
+            m: *mut i32,
+            w: *mut f32,
+            z: *mut f32,
+            ldz: *const i32,
+            isuppz: *mut i32,
+            work: *mut f32,
+            lwork: *const i32,
+            iwork: *mut i32,
+            liwork: *const i32,
+            info: *mut i32,
+        );
+        fn sgesdd_(
+            jobz: *const C,
+            m: *const i32,
+            n: *const i32,
+            a: *mut f32,
+            lda: *const i32,
+            s: *mut f32,
+            u: *mut f32,
+            ldu: *const i32,
+            vt: *mut f32,
+            ldvt: *const i32,
+            work: *mut f32,
+            lwork: *const i32,
+            iwork: *mut i32,
+            info: *mut i32,
+        );
+        fn sgemv_(
+            trans: *const C,
+            m: *const i32,
+            n: *const i32,
+            alpha: *const f32,
+            a: *const f32,
+            lda: *const i32,
+            x: *const f32,
+            incx: *const i32,
+            beta: *const f32,
+            y: *mut f32,
+            incy: *const i32,
+        );
+        fn ssymv_(
+            uplo: *const C,
+            n: *const i32,
+            alpha: *const f32,
+            a: *const f32,
+            lda: *const i32,
+            x: *const f32,
+            incx: *const i32,
+            beta: *const f32,
+            y: *mut f32,
+            incy: *const i32,
+        );
+        fn sgesv_(
+            n: *const i32,
+            nrhs: *const i32,
+            a: *mut f32,
+            lda: *const i32,
+            ipiv: *mut i32,
+            b: *mut f32,
+            ldb: *const i32,
+            info: *mut i32,
+        );
+    }
 
     fn ch(c: u8) -> c_char {
         c as c_char
     }
 
+    #[cfg(not(feature = "system-blas"))]
     #[test]
     fn panics_become_info_and_never_unwind() {
+        use super::super::ffi::{blas_call, lapack_call};
         let mut info = 0;
         // SAFETY: `info` is a valid i32.
         unsafe {
@@ -962,6 +1163,8 @@ mod ffi_layer {
         let mut z = [SENTINEL];
         let (mut m, mut info) = (0, 0);
         for jobz in [b'N', b'V'] {
+            // LAPACK destroys A's triangle; this provider leaves it intact.
+            a.copy_from_slice(&a0);
             let mut zfull = vec![SENTINEL; 25];
             let zp = if jobz == b'V' {
                 zfull.as_mut_ptr()
@@ -1002,7 +1205,7 @@ mod ffi_layer {
                     assert_eq!(a, a0, "query touched A");
                     lwork = work[0] as i32;
                     liwork = iwork[0];
-                    assert_eq!((lwork, liwork), (130, 50));
+                    assert!(lwork >= 130 && liwork >= 50, "{lwork} {liwork}");
                     work.resize(lwork as usize, 0.0);
                     iwork.resize(liwork as usize, 0);
                 }
@@ -1249,6 +1452,7 @@ mod ffi_layer {
             spd[i + 4 * i] += 4.0;
         }
         let full = DMatrix::from_fn(4, 4, |i, j| spd[i.max(j) + 4 * i.min(j)] as f64);
+        let spd0 = spd.clone(); // ?syevr may destroy its input
         let (mut w, mut z, mut isuppz) = (vec![0.0f32; 4], vec![0.0f32; 16], vec![0; 8]);
         let (mut work, mut iwork) = (vec![0.0f32; 104], vec![0; 40]);
         let (mut m, mut info) = (0, 0);
@@ -1288,7 +1492,7 @@ mod ffi_layer {
         for i in 0..4 {
             assert!((w[i] as f64 - want[i]).abs() < 1e-4 * (1.0 + want[i].abs()));
         }
-        let mut l = spd.clone();
+        let mut l = spd0.clone();
         // SAFETY: as above.
         unsafe { spotrf_(&ch(b'L'), &n, l.as_mut_ptr(), &n, &mut info) };
         assert_eq!(info, 0);
@@ -1296,7 +1500,7 @@ mod ffi_layer {
         let (mut u, mut vt) = (vec![0.0f32; 16], vec![0.0f32; 16]);
         let mut work = vec![0.0f32; 200];
         let mut sa: Vec<f32> = (0..16)
-            .map(|k| spd[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)])
+            .map(|k| spd0[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)])
             .collect();
         // SAFETY: 4 x 4 buffers, work of 200 >= minimum.
         unsafe {
@@ -1344,7 +1548,7 @@ mod ffi_layer {
                 &ch(b'L'),
                 &n,
                 &1.0,
-                spd.as_ptr(),
+                spd0.as_ptr(),
                 &n,
                 x.as_ptr(),
                 &one,
@@ -1355,7 +1559,7 @@ mod ffi_layer {
         }
         let mut ipiv = vec![0; 4];
         let mut lu: Vec<f32> = (0..16)
-            .map(|k| spd[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)])
+            .map(|k| spd0[(k % 4).max(k / 4) + 4 * (k % 4).min(k / 4)])
             .collect();
         // SAFETY: 4 x 4 matrix, 4 x 1 rhs, 4 pivots.
         unsafe {
