@@ -70,7 +70,7 @@ fn uplo_of(u: bool) -> u8 {
 // ------------------------------------------------------------------ gemm ---
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
     fn gemm_matches_naive(
@@ -296,9 +296,20 @@ proptest! {
     // ----------------------------------------------------------- syevr ---
 
     #[test]
-    fn syevr_eigenpairs(seed in any::<u64>(), n in 0usize..9, upper in any::<bool>(), pad in 0usize..2) {
+    fn syevr_eigenpairs(
+        seed in any::<u64>(), n in 0usize..12, upper in any::<bool>(), pad in 0usize..2,
+        kind in 0u8..3,
+    ) {
         let mut r = rng(seed);
-        let am = random_symmetric(&mut r, n);
+        let am = match kind {
+            // repeated eigenvalues: I + u u' (n - 1 ones) or a multiple of I
+            1 => {
+                let u = DMatrix::from_fn(n, 1, |_, _| r.gen_range(-1.0..1.0));
+                DMatrix::identity(n, n) + &u * u.transpose()
+            }
+            2 => DMatrix::identity(n, n) * r.gen_range(-2.0..2.0),
+            _ => random_symmetric(&mut r, n),
+        };
         let lda = n.max(1) + pad;
         let mut a = vec![SENTINEL; lda * n.max(1)];
         for j in 0..n {
@@ -373,11 +384,22 @@ proptest! {
     fn gesdd_and_gesvd_decompose(
         seed in any::<u64>(), m in 1usize..7, n in 1usize..7, pad in 0usize..2,
         job in prop_oneof![Just(b'S'), Just(b'A'), Just(b'O'), Just(b'N')],
-        qr in any::<bool>(),
+        qr in any::<bool>(), rank in 0usize..8,
     ) {
         let mut r = rng(seed);
         let lda = m + pad;
-        let a0 = random_array(&mut r, m, n, lda, SENTINEL);
+        let mut a0 = random_array(&mut r, m, n, lda, SENTINEL);
+        if rank < m.min(n) {
+            // rank-deficient: A = X Y' with inner dimension `rank` (0: zero matrix)
+            let x = DMatrix::from_fn(m, rank, |_, _| r.gen_range(-1.0..1.0));
+            let y = DMatrix::from_fn(n, rank, |_, _| r.gen_range(-1.0..1.0));
+            let p = x * y.transpose();
+            for j in 0..n {
+                for i in 0..m {
+                    a0[i + j * lda] = p[(i, j)];
+                }
+            }
+        }
         let am = to_dmatrix(&a0, m, n, lda);
         let mn = m.min(n);
         let (ucols, vtrows) = match job {
