@@ -50,12 +50,19 @@ fn rotation<T: Real>(app: T, aqq: T, apq: T) -> (T, T) {
     (c, t * c)
 }
 
-/// Applies the rotation to columns p and q of `m`.
-fn rotate_cols<T: Real>(m: &mut DMatrix<T>, p: usize, q: usize, c: T, s: T) {
-    for k in 0..m.nrows() {
-        let (xp, xq) = (m[(k, p)], m[(k, q)]);
-        m[(k, p)] = c * xp - s * xq;
-        m[(k, q)] = s * xp + c * xq;
+/// Columns p < q of a column-major array with `rows` rows, as two slices.
+fn two_cols<T>(m: &mut [T], rows: usize, p: usize, q: usize) -> (&mut [T], &mut [T]) {
+    let (left, right) = m.split_at_mut(q * rows);
+    (&mut left[p * rows..(p + 1) * rows], &mut right[..rows])
+}
+
+/// Applies the rotation to columns p < q of a column-major array.
+fn rotate_cols<T: Real>(m: &mut [T], rows: usize, p: usize, q: usize, c: T, s: T) {
+    let (cp, cq) = two_cols(m, rows, p, q);
+    for (xp, xq) in cp.iter_mut().zip(cq.iter_mut()) {
+        let (a, b) = (*xp, *xq);
+        *xp = c * a - s * b;
+        *xq = s * a + c * b;
     }
 }
 
@@ -64,39 +71,51 @@ fn rotate_cols<T: Real>(m: &mut DMatrix<T>, p: usize, q: usize, c: T, s: T) {
 /// (which must be exactly symmetric and finite). `None` if the iteration
 /// did not converge within [`MAX_SWEEPS`].
 pub fn sym_eigen<T: Real>(
-    mut a: DMatrix<T>,
+    a: DMatrix<T>,
     want_vectors: bool,
 ) -> Option<(Vec<T>, Option<DMatrix<T>>)> {
     let n = a.nrows();
-    let mut v = want_vectors.then(|| DMatrix::<T>::identity(n, n));
+    let mut a: Vec<T> = a.iter().copied().collect();
+    let mut v: Option<Vec<T>> = want_vectors.then(|| {
+        let mut v = vec![T::zero(); n * n];
+        for i in 0..n {
+            v[i + i * n] = T::one();
+        }
+        v
+    });
     let eps = T::machine_eps();
     let norm = sqrt(a.iter().fold(T::zero(), |s, x| s + *x * *x));
-    let nn = T::from_count(n.max(1));
-    let floor = eps * norm / nn;
+    let floor = eps * norm / T::from_count(n.max(1));
     let mut converged = false;
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for p in 0..n {
             for q in p + 1..n {
-                let apq = a[(p, q)];
-                let (app, aqq) = (a[(p, p)], a[(q, q)]);
+                let apq = a[p + q * n];
+                let (app, aqq) = (a[p + p * n], a[q + q * n]);
                 let tol = (eps * sqrt(abs(app)) * sqrt(abs(aqq))).max(floor);
                 if abs(apq) <= tol {
                     continue;
                 }
                 rotated = true;
                 let (c, s) = rotation(app, aqq, apq);
-                rotate_cols(&mut a, p, q, c, s);
-                // rows p and q (A is symmetric, so this is the transpose step)
+                let t = s / c;
+                // A P changes columns p and q; P' (A P) then changes rows p
+                // and q, which by symmetry equal the new columns off the
+                // 2x2 block, whose new entries are known in closed form.
+                rotate_cols(&mut a, n, p, q, c, s);
                 for k in 0..n {
-                    let (xp, xq) = (a[(p, k)], a[(q, k)]);
-                    a[(p, k)] = c * xp - s * xq;
-                    a[(q, k)] = s * xp + c * xq;
+                    if k != p && k != q {
+                        a[p + k * n] = a[k + p * n];
+                        a[q + k * n] = a[k + q * n];
+                    }
                 }
-                a[(p, q)] = T::zero();
-                a[(q, p)] = T::zero();
+                a[p + p * n] = app - t * apq;
+                a[q + q * n] = aqq + t * apq;
+                a[p + q * n] = T::zero();
+                a[q + p * n] = T::zero();
                 if let Some(v) = v.as_mut() {
-                    rotate_cols(v, p, q, c, s);
+                    rotate_cols(v, n, p, q, c, s);
                 }
             }
         }
@@ -110,12 +129,12 @@ pub fn sym_eigen<T: Real>(
     }
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&i, &j| {
-        a[(i, i)]
-            .partial_cmp(&a[(j, j)])
+        a[i + i * n]
+            .partial_cmp(&a[j + j * n])
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let values = order.iter().map(|&i| a[(i, i)]).collect();
-    let vectors = v.map(|v| DMatrix::from_fn(n, n, |r, c| v[(r, order[c])]));
+    let values = order.iter().map(|&i| a[i + i * n]).collect();
+    let vectors = v.map(|v| DMatrix::from_fn(n, n, |r, c| v[r + order[c] * n]));
     Some((values, vectors))
 }
 
@@ -189,28 +208,31 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
     // m >= n: orthogonalise the columns of W = A V.
     let amax = a.iter().fold(T::zero(), |s, x| s.max(abs(*x)));
     let scale = if amax > T::zero() { amax } else { T::one() };
-    let mut w = a / scale;
-    let mut v = DMatrix::<T>::identity(n, n);
+    let mut w: Vec<T> = a.iter().map(|x| *x / scale).collect();
+    let mut v = vec![T::zero(); n * n];
+    for i in 0..n {
+        v[i + i * n] = T::one();
+    }
     let eps = T::machine_eps();
     let mut converged = false;
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for p in 0..n {
             for q in p + 1..n {
+                let (cp, cq) = two_cols(&mut w, m, p, q);
                 let (mut alpha, mut beta, mut gamma) = (T::zero(), T::zero(), T::zero());
-                for k in 0..m {
-                    let (xp, xq) = (w[(k, p)], w[(k, q)]);
-                    alpha += xp * xp;
-                    beta += xq * xq;
-                    gamma += xp * xq;
+                for (xp, xq) in cp.iter().zip(cq.iter()) {
+                    alpha += *xp * *xp;
+                    beta += *xq * *xq;
+                    gamma += *xp * *xq;
                 }
-                if abs(gamma) <= eps * sqrt(alpha) * sqrt(beta) || gamma == T::zero() {
+                if gamma == T::zero() || abs(gamma) <= eps * sqrt(alpha) * sqrt(beta) {
                     continue;
                 }
                 rotated = true;
                 let (c, s) = rotation(alpha, beta, gamma);
-                rotate_cols(&mut w, p, q, c, s);
-                rotate_cols(&mut v, p, q, c, s);
+                rotate_cols(&mut w, m, p, q, c, s);
+                rotate_cols(&mut v, n, p, q, c, s);
             }
         }
         if !rotated {
@@ -222,7 +244,10 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
         return None;
     }
     let norms: Vec<T> = (0..n)
-        .map(|j| sqrt(w.column(j).iter().fold(T::zero(), |s, x| s + *x * *x)))
+        .map(|j| {
+            let col = &w[j * m..(j + 1) * m];
+            sqrt(col.iter().fold(T::zero(), |s, x| s + *x * *x))
+        })
         .collect();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&i, &j| {
@@ -235,7 +260,7 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
     let u0 = DMatrix::from_fn(m, n, |r, c| {
         let j = order[c];
         if norms[j] > T::zero() {
-            w[(r, j)] / norms[j]
+            w[r + j * m] / norms[j]
         } else {
             T::zero()
         }
@@ -250,6 +275,6 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
     } else {
         complete_basis(&u0, &missing, 0)
     };
-    let v = DMatrix::from_fn(n, n, |r, c| v[(r, order[c])]);
+    let v = DMatrix::from_fn(n, n, |r, c| v[r + order[c] * n]);
     Some((s, u, v))
 }
