@@ -14,7 +14,7 @@ use super::Real;
 
 /// Most sweeps before giving up (convergence is quadratic; a few sweeps
 /// suffice for well-behaved input).
-const MAX_SWEEPS: usize = 80;
+pub const MAX_SWEEPS: usize = 80;
 
 fn abs<T: Real>(x: T) -> T {
     if x < T::zero() {
