@@ -69,8 +69,17 @@ fn sdpa_text_solves_to_the_same_optimum() {
     let direct = solve_standard(&standard_form(&stage), false).expect("solve");
     let reread =
         solve_standard(&parse_sdpa(&stage_sdpa(&stage)).expect("parse"), false).expect("solve");
-    assert_eq!(direct.status, RawStatus::Solved);
-    assert_eq!(reread.status, RawStatus::Solved);
+    // Bit-identical data give bit-identical runs (Solved or AlmostSolved,
+    // depending on the BLAS/LAPACK provider: this optimum is flat in H[1,2]).
+    assert!(matches!(
+        direct.status,
+        RawStatus::Solved | RawStatus::AlmostSolved
+    ));
+    assert_eq!(direct.status, reread.status);
+    assert_eq!(direct.iterations, reread.iterations);
+    // Whatever the status, the point passes syncc's own certificate.
+    let checks = certify_stage(&stage, &direct.x).expect("certify");
+    assert!(checks.iter().all(|c| c.holds));
     assert_eq!(direct.x, reread.x);
 }
 

@@ -95,8 +95,20 @@ pub fn standard_form(stage: &StageProgram) -> StandardForm {
             fi,
         });
     }
+    // Normalise negative zeros so that the form equals, bit for bit, what the
+    // SDPA text (which omits zeros) reads back as.
+    for blk in &mut blocks {
+        blk.f0.iter_mut().for_each(|v| *v += 0.0);
+        for fi in &mut blk.fi {
+            fi.iter_mut().for_each(|v| *v += 0.0);
+        }
+    }
     StandardForm {
-        c: stage.objective_vector(),
+        c: stage
+            .objective_vector()
+            .into_iter()
+            .map(|v| v + 0.0)
+            .collect(),
         blocks,
     }
 }
