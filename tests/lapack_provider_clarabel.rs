@@ -256,9 +256,7 @@ fn lmi_trace_5x5_gives_identity() {
 }
 
 /// min t s.t. t I - M >= 0: optimum is the largest eigenvalue of M.
-#[test]
-fn lmi_max_eigenvalue_6x6() {
-    let n = 6;
+fn max_eigenvalue_lmi(n: usize) {
     let M = DMatrix::from_fn(n, n, |i, j| {
         let (i, j) = (i.min(j) as f64, i.max(j) as f64);
         (1.0 + i * 0.7 - j * 0.3).sin() + if i == j { 0.5 * i } else { 0.0 }
@@ -277,6 +275,65 @@ fn lmi_max_eigenvalue_6x6() {
         "t = {}, lambda_max = {lmax}",
         s.solution.x[0]
     );
+}
+
+#[test]
+fn lmi_max_eigenvalue_6x6() {
+    max_eigenvalue_lmi(6);
+}
+
+#[test]
+fn lmi_max_eigenvalue_12x12() {
+    max_eigenvalue_lmi(12);
+}
+
+/// Single precision: `DefaultSolver<f32>` goes through the `s*` symbols.
+#[test]
+fn lmi_trace_5x5_single_precision() {
+    syncc::lapack_provider::ensure_linked();
+    let n = 5;
+    let nv = n * (n + 1) / 2;
+    let mut colptr = vec![0];
+    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+    let mut b = vec![0.0f32; nv];
+    let mut q = vec![0.0f32; nv];
+    for j in 0..n {
+        for i in 0..=j {
+            let r = svec_row(i, j);
+            rowval.push(r);
+            nzval.push(if i == j { -1.0f32 } else { -(SQRT2 as f32) });
+            colptr.push(rowval.len());
+            if i == j {
+                b[r] = -1.0;
+                q[r] = 1.0;
+            }
+        }
+    }
+    let A = CscMatrix::new(nv, nv, colptr, rowval, nzval);
+    let P = CscMatrix::<f32>::zeros((nv, nv));
+    // tolerances a single-precision solve can meet
+    let settings = DefaultSettingsBuilder::<f32>::default()
+        .verbose(false)
+        .tol_gap_abs(1e-5)
+        .tol_gap_rel(1e-5)
+        .tol_feas(1e-5)
+        .build()
+        .expect("valid settings");
+    let cones = [SupportedConeT::<f32>::PSDTriangleConeT(n)];
+    let mut s = DefaultSolver::new(&P, &q, &A, &b, &cones, settings).expect("valid problem");
+    s.solve();
+    assert_eq!(s.solution.status, SolverStatus::Solved);
+    assert!(
+        (s.info.cost_primal - n as f32).abs() < 1e-3,
+        "cost {}",
+        s.info.cost_primal
+    );
+    for j in 0..n {
+        for i in 0..=j {
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((s.solution.x[svec_row(i, j)] - want).abs() < 1e-3);
+        }
+    }
 }
 
 /// Lyapunov LMI: min trace(P) s.t. A'P + PA + I <= 0 and P >= 0 for a stable

@@ -46,8 +46,8 @@ unsafe fn chr(p: *const c_char, routine: &'static str, pos: i32) -> Result<u8, P
 /// dereferencing `p`).
 ///
 /// # Safety
-/// When `len > 0`, `p` must be null or valid for reads of `len` elements
-/// for `'a`, and not written through another pointer meanwhile.
+/// When `len > 0`, `p` must be null or aligned and valid for reads of `len`
+/// initialised elements for `'a`, and not written through another pointer meanwhile.
 unsafe fn view<'a, T>(
     p: *const T,
     len: usize,
@@ -69,8 +69,8 @@ unsafe fn view<'a, T>(
 /// Mutable version of [`view`].
 ///
 /// # Safety
-/// When `len > 0`, `p` must be null or valid for reads and writes of `len`
-/// elements for `'a`, with no other live reference to them.
+/// When `len > 0`, `p` must be null or aligned and valid for reads and
+/// writes of `len` initialised elements for `'a`, with no other live reference to them.
 unsafe fn view_mut<'a, T>(
     p: *mut T,
     len: usize,
