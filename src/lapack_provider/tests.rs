@@ -1157,6 +1157,120 @@ mod ffi_layer {
         c as c_char
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// The FFI layer sizes its slices correctly for padded leading
+        /// dimensions (a wrong size would make a BLAS call silently do
+        /// nothing): results equal the safe API's (or, with `system-blas`,
+        /// the system library's agree with it).
+        #[test]
+        fn ffi_matches_safe_api_with_padding(
+            seed in any::<u64>(), m in 1usize..6, n in 1usize..6, k in 1usize..6,
+            ta in any::<bool>(), tb in any::<bool>(), upper in any::<bool>(), pad in 0usize..3,
+        ) {
+            let mut r = rng(seed);
+            let (ra, ca) = if ta { (k, m) } else { (m, k) };
+            let (rb, cb) = if tb { (n, k) } else { (k, n) };
+            let (lda, ldb, ldc) = (ra + pad, rb + pad, m + pad);
+            let a = random_array(&mut r, ra, ca, lda, SENTINEL);
+            let b = random_array(&mut r, rb, cb, ldb, SENTINEL);
+            let c0 = random_array(&mut r, m, n, ldc, SENTINEL);
+            let (mut c1, mut c2) = (c0.clone(), c0.clone());
+            let (mi, ni, ki) = (m as i32, n as i32, k as i32);
+            let (li, lj, lk) = (lda as i32, ldb as i32, ldc as i32);
+            // SAFETY: arrays hold (cols - 1) * ld + rows elements or more.
+            unsafe {
+                dgemm_(&ch(trans_of(ta)), &ch(trans_of(tb)), &mi, &ni, &ki, &0.7, a.as_ptr(), &li,
+                    b.as_ptr(), &lj, &0.3, c1.as_mut_ptr(), &lk);
+            }
+            gemm(trans_of(ta), trans_of(tb), mi, ni, ki, 0.7, &a, li, &b, lj, 0.3, &mut c2, lk)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            for (x, y) in c1.iter().zip(&c2) {
+                prop_assert!(same_bits(*x, *y) || close(*x, *y, 1e-13));
+            }
+            // syrk / syr2k on an n x n C with A, B of n x k (or k x n)
+            let (rs, cs) = if ta { (k, n) } else { (n, k) };
+            let lds = rs + pad;
+            let a = random_array(&mut r, rs, cs, lds, SENTINEL);
+            let b = random_array(&mut r, rs, cs, lds, SENTINEL);
+            let ldc = n + pad;
+            let c0 = random_array(&mut r, n, n, ldc, SENTINEL);
+            let (mut c1, mut c2) = (c0.clone(), c0.clone());
+            let (mut d1, mut d2) = (c0.clone(), c0.clone());
+            let (ul, tr) = (uplo_of(upper), trans_of(ta));
+            let (lsi, lci) = (lds as i32, ldc as i32);
+            // SAFETY: as above.
+            unsafe {
+                dsyrk_(&ch(ul), &ch(tr), &ni, &ki, &1.1, a.as_ptr(), &lsi, &0.5, c1.as_mut_ptr(), &lci);
+                dsyr2k_(&ch(ul), &ch(tr), &ni, &ki, &0.5, a.as_ptr(), &lsi, b.as_ptr(), &lsi, &0.0,
+                    d1.as_mut_ptr(), &lci);
+            }
+            syrk(ul, tr, ni, ki, 1.1, &a, lsi, 0.5, &mut c2, lci)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            syr2k(ul, tr, ni, ki, 0.5, &a, lsi, &b, lsi, 0.0, &mut d2, lci)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            for (x, y) in c1.iter().zip(&c2).chain(d1.iter().zip(&d2)) {
+                prop_assert!(same_bits(*x, *y) || close(*x, *y, 1e-13));
+            }
+            // potrf / potrs / syevr / gesdd with padded leading dimensions
+            let spd = random_spd(&mut r, n);
+            let lda = n + pad;
+            let mut f = vec![SENTINEL; lda * n];
+            for j in 0..n {
+                for i in 0..n {
+                    f[i + j * lda] = spd[(i, j)];
+                }
+            }
+            let f0 = f.clone();
+            let mut info = -99;
+            let lai = lda as i32;
+            // SAFETY: as above.
+            unsafe { dpotrf_(&ch(ul), &ni, f.as_mut_ptr(), &lai, &mut info) };
+            prop_assert_eq!(info, 0);
+            let mut x = random_array(&mut r, n, 2, lda, SENTINEL);
+            let x0 = x.clone();
+            // SAFETY: as above.
+            unsafe { dpotrs_(&ch(ul), &ni, &2, f.as_ptr(), &lai, x.as_mut_ptr(), &lai, &mut info) };
+            prop_assert_eq!(info, 0);
+            let ax = &spd * to_dmatrix(&x, n, 2, lda);
+            prop_assert!((ax - to_dmatrix(&x0, n, 2, lda)).amax() < 1e-10);
+            let mut e = f0.clone();
+            let (mut w, mut z, mut isuppz) = (vec![0.0; n], vec![SENTINEL; lda * n], vec![0; 2 * n]);
+            let (mut work, mut iwork) = (vec![0.0; 26 * n + 64 * n], vec![0; 10 * n]);
+            let (lw, liw) = (work.len() as i32, iwork.len() as i32);
+            let mut mm = 0;
+            // SAFETY: Z has lda >= n rows and n columns; workspaces above minimum.
+            unsafe {
+                dsyevr_(&ch(b'V'), &ch(b'A'), &ch(ul), &ni, e.as_mut_ptr(), &lai, &0.0, &0.0, &0, &0,
+                    &-1.0, &mut mm, w.as_mut_ptr(), z.as_mut_ptr(), &lai, isuppz.as_mut_ptr(),
+                    work.as_mut_ptr(), &lw, iwork.as_mut_ptr(), &liw, &mut info);
+            }
+            prop_assert_eq!((info, mm), (0, ni));
+            let zm = to_dmatrix(&z, n, n, lda);
+            let res = &spd * &zm - &zm * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&w));
+            prop_assert!(res.amax() < 1e-12 * spd.amax() * n as f64);
+            for i in 0..lda * n {
+                if i % lda >= n {
+                    prop_assert!(z[i].is_nan(), "Z padding written");
+                }
+            }
+            let mut g = f0.clone();
+            let (mut sv, mut u, mut vt) = (vec![0.0; n], vec![SENTINEL; lda * n], vec![SENTINEL; lda * n]);
+            let mut iw = vec![0; 8 * n];
+            // SAFETY: U and VT have lda >= n rows and n columns.
+            unsafe {
+                dgesdd_(&ch(b'S'), &ni, &ni, g.as_mut_ptr(), &lai, sv.as_mut_ptr(), u.as_mut_ptr(),
+                    &lai, vt.as_mut_ptr(), &lai, work.as_mut_ptr(), &lw, iw.as_mut_ptr(), &mut info);
+            }
+            prop_assert_eq!(info, 0);
+            let rec = to_dmatrix(&u, n, n, lda)
+                * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&sv))
+                * to_dmatrix(&vt, n, n, lda);
+            prop_assert!((rec - &spd).amax() < 1e-12 * spd.amax() * n as f64);
+        }
+    }
+
     #[cfg(not(feature = "system-blas"))]
     #[test]
     fn panics_become_info_and_never_unwind() {
