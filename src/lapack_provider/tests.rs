@@ -1250,9 +1250,9 @@ mod ffi_layer {
             let zm = to_dmatrix(&z, n, n, lda);
             let res = &spd * &zm - &zm * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&w));
             prop_assert!(res.amax() < 1e-12 * spd.amax() * n as f64);
-            for i in 0..lda * n {
+            for (i, zi) in z.iter().enumerate() {
                 if i % lda >= n {
-                    prop_assert!(z[i].is_nan(), "Z padding written");
+                    prop_assert!(zi.is_nan(), "Z padding written");
                 }
             }
             let mut g = f0.clone();
