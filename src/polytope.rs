@@ -1,1 +1,573 @@
-//! (stage under construction: see the module's issue)
+//! The polytope stage: owns the sound vertex set `D_v` of an inertia matrix
+//! `D = A(q, delta)` over an uncertainty box (NOTES §5, LMI (20)).
+//!
+//! 1. Atom analysis: `D` is expanded ([`ExprPool::expand`], trigonometric
+//!    canonical form) into a polynomial whose symbols are the *atoms*:
+//!    uncertain parameters (their interval), `cos q_k` / `sin q_k` (range from
+//!    the joint limit by interval arithmetic, else `[-1, 1]`), joint angles
+//!    appearing polynomially (need a joint limit), and opaque non-polynomial
+//!    subterms (range by interval arithmetic). Certain parameters are folded.
+//! 2. Lifting: a monomial is multi-affine iff every atom appears with
+//!    exponent <= 1. Every factor `x^k`, `k >= 2`, is replaced by a new atom
+//!    `[x^k]` whose range is the interval enclosure of `x^k`; the lifting is
+//!    recorded. After lifting `D` is multi-affine in the atoms.
+//! 3. Vertices: every combination of atom endpoints (count checked against a
+//!    limit before enumerating), matrices that agree to 1e-12 relative merged.
+//!
+//! Soundness: for fixed `H` and `v`, `v'(H D + D'H)v` is multi-affine in the
+//! atoms, so its minimum over the atom box is attained at a vertex; the real
+//! `(delta, q)` set maps into the atom box; hence `H D_v + D_v'H > 0` at all
+//! vertices implies it everywhere. The lifted atoms are treated as
+//! independent of their bases (`l1` and `[l1^2]` vary independently), which
+//! is the price of soundness (conservatism, never optimism). See
+//! `docs/symbolic.md`.
+
+pub mod error;
+pub mod pd;
+pub mod render;
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use nalgebra::DMatrix;
+use serde::{Serialize, Serializer};
+
+pub use error::PolytopeError;
+pub use pd::{check_positive_definite, PdCheck, PdOptions, RealPoint};
+
+use crate::symbolic::{
+    Env, ExpandOptions, ExprPool, Interval, IntervalEnv, Node, Poly, Sym, SymMatrix, Var,
+};
+
+/// Default vertex-count limit.
+pub const DEFAULT_VERTEX_LIMIT: usize = 65_536;
+
+/// Range of one parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum ParamRange {
+    /// A known value: folded into the coefficients.
+    Certain(f64),
+    /// An uncertain value in an interval: an atom.
+    Uncertain(Interval),
+}
+
+impl ParamRange {
+    /// The interval (a point for a certain parameter).
+    pub fn interval(&self) -> Interval {
+        match *self {
+            ParamRange::Certain(v) => Interval::point(v),
+            ParamRange::Uncertain(iv) => iv,
+        }
+    }
+}
+
+/// The uncertainty box of one robot.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct UncertaintyBox {
+    /// Parameter ranges, by parameter index.
+    pub params: Vec<ParamRange>,
+    /// Joint limits (`None`: the joint turns freely).
+    pub joint_limits: Vec<Option<Interval>>,
+}
+
+impl UncertaintyBox {
+    /// Interval environment for the box (free joints get the whole line).
+    pub fn interval_env(&self) -> IntervalEnv {
+        IntervalEnv {
+            params: self.params.iter().map(|p| p.interval()).collect(),
+            q: self
+                .joint_limits
+                .iter()
+                .map(|l| l.unwrap_or_else(Interval::entire))
+                .collect(),
+            dq: Vec::new(),
+            t: Interval::point(0.0),
+        }
+    }
+}
+
+/// Options of [`build_polytope`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PolytopeOptions {
+    /// Refuse (with [`PolytopeError::TooManyVertices`]) above this many vertices.
+    pub vertex_limit: usize,
+    /// Merge vertex matrices equal to this relative tolerance (of the largest entry).
+    pub merge_rel_tol: f64,
+    /// Term limit of the polynomial expansion.
+    pub max_terms: usize,
+}
+
+impl Default for PolytopeOptions {
+    fn default() -> Self {
+        PolytopeOptions {
+            vertex_limit: DEFAULT_VERTEX_LIMIT,
+            merge_rel_tol: 1e-12,
+            max_terms: 20_000,
+        }
+    }
+}
+
+/// What an atom stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub enum AtomKind {
+    /// An uncertain parameter.
+    Parameter(u32),
+    /// `cos q_k`.
+    Cos(u32),
+    /// `sin q_k`.
+    Sin(u32),
+    /// A joint angle appearing polynomially.
+    Angle(u32),
+    /// A non-polynomial subterm.
+    Opaque(u32),
+    /// A lifted power `base^exponent` of a base quantity.
+    Lifted {
+        /// The exponent (>= 2).
+        exponent: u32,
+    },
+}
+
+/// One bounded quantity of the polytope.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Atom {
+    /// Display name (`m1`, `cos(q2)`, `[l1^2]`).
+    pub name: String,
+    /// What it stands for.
+    pub kind: AtomKind,
+    /// Its range.
+    pub range: Interval,
+    /// Where the range comes from, in words.
+    pub origin: String,
+    /// The polynomial symbol this atom is a power of.
+    #[serde(skip)]
+    pub sym: Sym,
+    /// The power of `sym` it stands for (1 for a base atom).
+    #[serde(skip)]
+    pub exponent: u32,
+}
+
+/// A recorded lifting of a non-multi-affine factor.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Lifting {
+    /// Index of the new atom in [`Polytope::atoms`].
+    pub atom: usize,
+    /// The factor it replaces (e.g. `l1^2`).
+    pub replaces: String,
+    /// The base quantity's name.
+    pub base: String,
+    /// The exponent.
+    pub exponent: u32,
+    /// The range of the base.
+    pub base_range: Interval,
+    /// The range given to the new atom (interval enclosure of `base^exponent`).
+    pub range: Interval,
+}
+
+/// One term `coef * prod atoms` of a multi-affine entry.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Term {
+    /// Coefficient.
+    pub coef: f64,
+    /// Atom indices (each at most once).
+    pub atoms: Vec<usize>,
+}
+
+/// One (merged) vertex.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Vertex {
+    /// Atom values (endpoints), in [`Polytope::atoms`] order, of the first
+    /// vertex of its merge class.
+    pub atom_values: Vec<f64>,
+    /// `D_v`.
+    #[serde(serialize_with = "ser_matrix")]
+    pub matrix: DMatrix<f64>,
+    /// How many enumerated vertices merged into this one.
+    pub merged: usize,
+}
+
+fn ser_matrix<S: Serializer>(m: &DMatrix<f64>, s: S) -> Result<S::Ok, S::Error> {
+    let rows: Vec<Vec<f64>> = (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect();
+    rows.serialize(s)
+}
+
+/// The sound vertex set of an inertia matrix over an uncertainty box.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Polytope {
+    /// Matrix dimension `n`.
+    pub dim: usize,
+    /// Atoms: base atoms (sorted by kind), then lifted atoms.
+    pub atoms: Vec<Atom>,
+    /// Liftings, in atom order.
+    pub liftings: Vec<Lifting>,
+    /// The multi-affine form of `D`, row-major entries.
+    pub entries: Vec<Vec<Term>>,
+    /// Number of enumerated vertices (before merging).
+    pub count_before_merge: usize,
+    /// Merged vertices, in enumeration order of their first member.
+    pub vertices: Vec<Vertex>,
+}
+
+impl Polytope {
+    /// `D` at arbitrary atom values (multi-affine form).
+    pub fn matrix_at(&self, atom_values: &[f64]) -> DMatrix<f64> {
+        eval_entries(&self.entries, self.dim, atom_values)
+    }
+
+    /// The atom values of a real point `(params, q)` (a lifted atom gets the
+    /// power of its base's value): the map of the soundness argument.
+    pub fn atom_values_at(
+        &self,
+        pool: &ExprPool,
+        params: &[f64],
+        q: &[f64],
+    ) -> Result<Vec<f64>, PolytopeError> {
+        let env = Env {
+            params,
+            q,
+            dq: &[],
+            t: 0.0,
+        };
+        self.atoms
+            .iter()
+            .map(|a| Ok(sym_value(pool, a.sym, &env)?.powi(a.exponent as i32)))
+            .collect()
+    }
+
+    /// Number of merged vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.vertices.len()
+    }
+}
+
+fn eval_entries(entries: &[Vec<Term>], n: usize, atom_values: &[f64]) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(n, n);
+    for (k, terms) in entries.iter().enumerate() {
+        let v: f64 = terms
+            .iter()
+            .map(|t| {
+                t.coef
+                    * t.atoms
+                        .iter()
+                        .map(|&a| atom_values.get(a).copied().unwrap_or(f64::NAN))
+                        .product::<f64>()
+            })
+            .sum();
+        m[(k / n, k % n)] = v;
+    }
+    m
+}
+
+fn sym_value(pool: &ExprPool, s: Sym, env: &Env<'_>) -> Result<f64, PolytopeError> {
+    Ok(match s {
+        Sym::Param(i) => env.get(Var::Param(i))?,
+        Sym::Cos(k) => env.get(Var::Q(k))?.cos(),
+        Sym::Sin(k) => env.get(Var::Q(k))?.sin(),
+        Sym::Q(k) => env.get(Var::Q(k))?,
+        Sym::Opaque(id) => pool.eval(id, env)?,
+        Sym::Dq(k) => env.get(Var::Dq(k))?,
+        Sym::Time => env.t,
+    })
+}
+
+fn fmt_iv(iv: Interval) -> String {
+    format!("[{:.6e}, {:.6e}]", iv.lo, iv.hi)
+}
+
+/// Name, kind, range and origin of a base symbol.
+fn base_atom(
+    pool: &ExprPool,
+    s: Sym,
+    ubox: &UncertaintyBox,
+) -> Result<(String, AtomKind, Interval, String), PolytopeError> {
+    let limit = |k: u32| ubox.joint_limits.get(k as usize).copied().flatten();
+    let qname = |k: u32| format!("q{}", k + 1);
+    Ok(match s {
+        Sym::Param(i) => {
+            let name = pool.param_name(i);
+            match ubox.params.get(i as usize) {
+                Some(ParamRange::Uncertain(iv)) => (
+                    name.clone(),
+                    AtomKind::Parameter(i),
+                    *iv,
+                    format!("uncertain parameter {name}"),
+                ),
+                _ => return Err(PolytopeError::UnknownParameter { name }),
+            }
+        }
+        Sym::Cos(k) | Sym::Sin(k) => {
+            let is_cos = matches!(s, Sym::Cos(_));
+            let f = if is_cos { "cos" } else { "sin" };
+            let name = format!("{f}({})", qname(k));
+            let (range, origin) = match limit(k) {
+                Some(l) => {
+                    let r = if is_cos { l.cos() } else { l.sin() };
+                    (
+                        r,
+                        format!("{f} of joint angle {} over its limit {}", qname(k), fmt_iv(l)),
+                    )
+                }
+                None => (
+                    Interval::new(-1.0, 1.0),
+                    format!("{f} of joint angle {} (no joint limit)", qname(k)),
+                ),
+            };
+            let kind = if is_cos {
+                AtomKind::Cos(k)
+            } else {
+                AtomKind::Sin(k)
+            };
+            (name, kind, range, origin)
+        }
+        Sym::Q(k) => match limit(k) {
+            Some(l) => (
+                qname(k),
+                AtomKind::Angle(k),
+                l,
+                format!("joint angle {} within its limit", qname(k)),
+            ),
+            None => return Err(PolytopeError::UnboundedAngle { joint: k as usize + 1 }),
+        },
+        Sym::Opaque(id) => {
+            let text = pool.display(id);
+            let r = pool
+                .eval_interval(id, &ubox.interval_env())
+                .map_err(|e| PolytopeError::AtomRange {
+                    atom: text.clone(),
+                    reason: e.to_string(),
+                })?;
+            if !r.is_bounded() {
+                return Err(PolytopeError::AtomRange {
+                    atom: text,
+                    reason: format!("the range {} is unbounded", fmt_iv(r)),
+                });
+            }
+            (
+                format!("<{text}>"),
+                AtomKind::Opaque(id.0),
+                r,
+                "non-polynomial subterm, range by interval arithmetic".to_string(),
+            )
+        }
+        Sym::Dq(k) => {
+            return Err(PolytopeError::NotConfigurationOnly {
+                var: format!("dq{}", k + 1),
+            })
+        }
+        Sym::Time => {
+            return Err(PolytopeError::NotConfigurationOnly {
+                var: "t".to_string(),
+            })
+        }
+    })
+}
+
+/// Build the sound vertex set of the square inertia matrix `d` over `ubox`
+/// (see the module docs). Deterministic.
+pub fn build_polytope(
+    pool: &ExprPool,
+    d: &SymMatrix,
+    ubox: &UncertaintyBox,
+    opts: &PolytopeOptions,
+) -> Result<Polytope, PolytopeError> {
+    if !d.is_square() {
+        return Err(PolytopeError::NotSquare {
+            rows: d.rows(),
+            cols: d.cols(),
+        });
+    }
+    let n = d.rows();
+    let eopts = ExpandOptions {
+        trig: true,
+        param_values: ubox
+            .params
+            .iter()
+            .map(|p| match p {
+                ParamRange::Certain(v) => Some(*v),
+                ParamRange::Uncertain(_) => None,
+            })
+            .collect(),
+        max_terms: opts.max_terms,
+    };
+    let polys: Vec<Poly> = d
+        .entries()
+        .iter()
+        .map(|&e| pool.expand(e, &eopts))
+        .collect::<Result<_, _>>()?;
+    // (symbol, exponent) pairs in use
+    let mut used: BTreeSet<(Sym, u32)> = BTreeSet::new();
+    for p in &polys {
+        for m in p.terms.keys() {
+            for &(s, e) in &m.0 {
+                used.insert((s, e));
+            }
+        }
+    }
+    // a parameter without any range in the box is an error
+    for &(s, _) in &used {
+        if let Sym::Param(i) = s {
+            if ubox.params.get(i as usize).is_none() {
+                return Err(PolytopeError::UnknownParameter {
+                    name: pool.param_name(i),
+                });
+            }
+        }
+    }
+    let mut base_info: BTreeMap<Sym, (String, AtomKind, Interval, String)> = BTreeMap::new();
+    for &(s, _) in &used {
+        if let std::collections::btree_map::Entry::Vacant(v) = base_info.entry(s) {
+            v.insert(base_atom(pool, s, ubox)?);
+        }
+    }
+    let mut atoms: Vec<Atom> = Vec::new();
+    let mut index: HashMap<(Sym, u32), usize> = HashMap::new();
+    for &(s, e) in used.iter().filter(|(_, e)| *e == 1) {
+        if let Some((name, kind, range, origin)) = base_info.get(&s) {
+            index.insert((s, e), atoms.len());
+            atoms.push(Atom {
+                name: name.clone(),
+                kind: *kind,
+                range: *range,
+                origin: origin.clone(),
+                sym: s,
+                exponent: 1,
+            });
+        }
+    }
+    let mut liftings = Vec::new();
+    for &(s, e) in used.iter().filter(|(_, e)| *e >= 2) {
+        let Some((bname, _, brange, _)) = base_info.get(&s) else {
+            continue;
+        };
+        let range = brange.powi(e as i32)?;
+        let replaces = format!("{bname}^{e}");
+        let k = atoms.len();
+        index.insert((s, e), k);
+        atoms.push(Atom {
+            name: format!("[{replaces}]"),
+            kind: AtomKind::Lifted { exponent: e },
+            range,
+            origin: format!("lifting of {replaces}, independent of {bname}"),
+            sym: s,
+            exponent: e,
+        });
+        liftings.push(Lifting {
+            atom: k,
+            replaces,
+            base: bname.clone(),
+            exponent: e,
+            base_range: *brange,
+            range,
+        });
+    }
+    let entries: Vec<Vec<Term>> = polys
+        .iter()
+        .map(|p| {
+            p.terms
+                .iter()
+                .map(|(m, &c)| {
+                    let mut ids: Vec<usize> = m
+                        .0
+                        .iter()
+                        .filter_map(|&(s, e)| index.get(&(s, e)).copied())
+                        .collect();
+                    ids.sort_unstable();
+                    Term { coef: c, atoms: ids }
+                })
+                .collect()
+        })
+        .collect();
+
+    // vertex count, checked before enumerating
+    let varying: Vec<usize> = (0..atoms.len())
+        .filter(|&a| atoms[a].range.lo != atoms[a].range.hi)
+        .collect();
+    let count = if varying.len() >= 63 {
+        None
+    } else {
+        Some(1u64 << varying.len())
+    };
+    match count {
+        Some(c) if c <= opts.vertex_limit as u64 => {}
+        _ => {
+            return Err(PolytopeError::TooManyVertices {
+                atoms: varying.len(),
+                count: count
+                    .map(|c| c.to_string())
+                    .unwrap_or_else(|| format!("2^{}", varying.len())),
+                limit: opts.vertex_limit,
+                responsible: varying
+                    .iter()
+                    .map(|&a| format!("{} (2 endpoints)", atoms[a].name))
+                    .collect(),
+            })
+        }
+    }
+    let count = count.unwrap_or(1) as usize;
+    let mut raw: Vec<(Vec<f64>, DMatrix<f64>)> = Vec::with_capacity(count);
+    let mut scale: f64 = 0.0;
+    for v in 0..count {
+        let vals: Vec<f64> = (0..atoms.len())
+            .map(|a| {
+                let r = atoms[a].range;
+                match varying.iter().position(|&x| x == a) {
+                    // first varying atom changes slowest
+                    Some(p) => {
+                        let bit = (v >> (varying.len() - 1 - p)) & 1;
+                        if bit == 0 {
+                            r.lo
+                        } else {
+                            r.hi
+                        }
+                    }
+                    None => r.lo,
+                }
+            })
+            .collect();
+        let m = eval_entries(&entries, n, &vals);
+        scale = m.iter().fold(scale, |s, x| s.max(x.abs()));
+        raw.push((vals, m));
+    }
+    let quantum = opts.merge_rel_tol * scale;
+    let mut vertices: Vec<Vertex> = Vec::new();
+    let mut seen: HashMap<Vec<i64>, usize> = HashMap::new();
+    for (vals, m) in raw {
+        let key: Vec<i64> = m
+            .iter()
+            .map(|&x| {
+                if quantum > 0.0 {
+                    (x / quantum).round() as i64
+                } else {
+                    x.to_bits() as i64
+                }
+            })
+            .collect();
+        match seen.get(&key) {
+            Some(&k) => vertices[k].merged += 1,
+            None => {
+                seen.insert(key, vertices.len());
+                vertices.push(Vertex {
+                    atom_values: vals,
+                    matrix: m,
+                    merged: 1,
+                });
+            }
+        }
+    }
+    Ok(Polytope {
+        dim: n,
+        atoms,
+        liftings,
+        entries,
+        count_before_merge: count,
+        vertices,
+    })
+}
+
+/// Is `e` free of joint velocities and time? (A helper for callers that
+/// want to reject a velocity-dependent inertia early.)
+pub fn is_configuration_only(pool: &ExprPool, e: crate::symbolic::ExprId) -> bool {
+    pool.reachable(&[e])
+        .into_iter()
+        .all(|x| !matches!(pool.node(x), Node::Dq(_) | Node::Time))
+}

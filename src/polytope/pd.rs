@@ -1,0 +1,169 @@
+//! Positive definiteness of the inertia over the whole uncertainty box and
+//! all joint angles: sound via the lifted vertex set (for fixed `v`,
+//! `v' D v` is multi-affine in the atoms, so `D_v > 0` at every vertex
+//! implies `D > 0` everywhere), plus random sampling of the real box to
+//! produce a concrete counterexample (parameter values and angles) when it
+//! fails.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::{build_polytope, ParamRange, PolytopeError, PolytopeOptions, UncertaintyBox};
+use crate::symbolic::{ExprPool, SymMatrix, Tape, Var};
+
+/// Options of [`check_positive_definite`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PdOptions {
+    /// Vertex construction options.
+    pub polytope: PolytopeOptions,
+    /// Random points of the real box to sample.
+    pub samples: usize,
+    /// RNG seed (results are deterministic).
+    pub seed: u64,
+}
+
+impl Default for PdOptions {
+    fn default() -> Self {
+        PdOptions {
+            polytope: PolytopeOptions::default(),
+            samples: 4096,
+            seed: 0xd00d,
+        }
+    }
+}
+
+/// A point of the real parameter box and joint space.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RealPoint {
+    /// Parameter values (certain ones at their value).
+    pub params: Vec<f64>,
+    /// Joint angles.
+    pub q: Vec<f64>,
+}
+
+/// Result of [`check_positive_definite`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum PdCheck {
+    /// Proved: every vertex matrix is positive definite.
+    PositiveDefinite {
+        /// Number of (merged) vertices checked.
+        vertices: usize,
+        /// Smallest eigenvalue over the vertices.
+        min_vertex_eigenvalue: f64,
+    },
+    /// Refuted by a concrete point of the real box.
+    NotPositiveDefinite {
+        /// Where `D` is not positive definite.
+        point: RealPoint,
+        /// The smallest eigenvalue of `D` there (<= 0).
+        min_eigenvalue: f64,
+    },
+    /// A vertex matrix is not positive definite, but no sampled real point
+    /// is a counterexample: the lifting's conservatism may be the cause.
+    Inconclusive {
+        /// The failing vertex (0-based, merged order).
+        vertex: usize,
+        /// Its atom values, by atom name.
+        atom_values: Vec<(String, f64)>,
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+        /// Real points sampled without finding a counterexample.
+        samples: usize,
+    },
+}
+
+/// Smallest eigenvalue of the symmetric part of `m` (`None` if the
+/// eigen-solver does not converge or the matrix is not finite).
+pub fn min_eigenvalue(m: &DMatrix<f64>) -> Option<f64> {
+    if m.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let s = (m + m.transpose()) * 0.5;
+    let e = SymmetricEigen::try_new(s, 1e-15, 10_000)?;
+    e.eigenvalues.iter().copied().reduce(f64::min)
+}
+
+/// Is the inertia `d` positive definite for every parameter in `ubox` and
+/// every joint angle (within the joint limits)?
+pub fn check_positive_definite(
+    pool: &ExprPool,
+    d: &SymMatrix,
+    ubox: &UncertaintyBox,
+    opts: &PdOptions,
+) -> Result<PdCheck, PolytopeError> {
+    let poly = build_polytope(pool, d, ubox, &opts.polytope)?;
+    let n = d.rows();
+    // sampling for a concrete counterexample
+    let np = ubox.params.len();
+    let mut inputs: Vec<Var> = (0..np as u32).map(Var::Param).collect();
+    inputs.extend((0..n as u32).map(Var::Q));
+    let tape = Tape::compile(pool, d.entries(), &inputs)?;
+    let mut scratch = tape.scratch();
+    let mut out = vec![0.0; n * n];
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let pi = std::f64::consts::PI;
+    let mut x = vec![0.0; inputs.len()];
+    for _ in 0..opts.samples {
+        for (i, p) in ubox.params.iter().enumerate() {
+            x[i] = match *p {
+                ParamRange::Certain(v) => v,
+                ParamRange::Uncertain(iv) => match rng.gen_range(0..4) {
+                    0 => iv.lo,
+                    1 => iv.hi,
+                    _ if iv.width() > 0.0 => rng.gen_range(iv.lo..=iv.hi),
+                    _ => iv.lo,
+                },
+            };
+        }
+        for k in 0..n {
+            let lim = ubox
+                .joint_limits
+                .get(k)
+                .copied()
+                .flatten()
+                .filter(|l| l.is_bounded())
+                .unwrap_or(crate::symbolic::Interval::new(-pi, pi));
+            x[np + k] = if lim.width() > 0.0 {
+                rng.gen_range(lim.lo..=lim.hi)
+            } else {
+                lim.lo
+            };
+        }
+        tape.eval(&x, &mut scratch, &mut out)?;
+        let m = DMatrix::from_row_slice(n, n, &out);
+        let lam = min_eigenvalue(&m).unwrap_or(f64::NEG_INFINITY);
+        if !(lam > 0.0) {
+            return Ok(PdCheck::NotPositiveDefinite {
+                point: RealPoint {
+                    params: x[..np].to_vec(),
+                    q: x[np..].to_vec(),
+                },
+                min_eigenvalue: lam,
+            });
+        }
+    }
+    let mut min_v = f64::INFINITY;
+    for (k, v) in poly.vertices.iter().enumerate() {
+        let lam = min_eigenvalue(&v.matrix).unwrap_or(f64::NEG_INFINITY);
+        if !(lam > 0.0) {
+            return Ok(PdCheck::Inconclusive {
+                vertex: k,
+                atom_values: poly
+                    .atoms
+                    .iter()
+                    .zip(&v.atom_values)
+                    .map(|(a, &x)| (a.name.clone(), x))
+                    .collect(),
+                min_eigenvalue: lam,
+                samples: opts.samples,
+            });
+        }
+        min_v = min_v.min(lam);
+    }
+    Ok(PdCheck::PositiveDefinite {
+        vertices: poly.vertices.len(),
+        min_vertex_eigenvalue: min_v,
+    })
+}
