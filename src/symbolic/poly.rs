@@ -380,3 +380,48 @@ impl ExprPool {
         Ok(pa.approx_eq(&pb, rel_tol))
     }
 }
+
+impl ExprPool {
+    /// Rebuild an expression from a polynomial (`Cos(k)` becomes `cos(q_k)`,
+    /// opaque symbols their node). Coefficients with `|c| <= prune_rel *
+    /// p.scale` are dropped (pass 0 to keep every term exactly).
+    pub fn from_poly(&mut self, p: &Poly, prune_rel: f64) -> ExprId {
+        let tol = prune_rel * p.scale;
+        let mut terms = Vec::with_capacity(p.terms.len());
+        for (m, &c) in &p.terms {
+            if c.abs() <= tol {
+                continue;
+            }
+            let mut f = self.constant(c);
+            for &(s, e) in &m.0 {
+                let base = match s {
+                    Sym::Param(i) => self.param(i),
+                    Sym::Cos(k) => {
+                        let q = self.q(k);
+                        self.cos(q)
+                    }
+                    Sym::Sin(k) => {
+                        let q = self.q(k);
+                        self.sin(q)
+                    }
+                    Sym::Q(k) => self.q(k),
+                    Sym::Dq(k) => self.dq(k),
+                    Sym::Time => self.time(),
+                    Sym::Opaque(id) => id,
+                };
+                let pw = self.powi(base, e as i32);
+                f = self.mul(f, pw);
+            }
+            terms.push(f);
+        }
+        self.sum(terms)
+    }
+
+    /// Canonical simplification by polynomial expansion (trigonometric
+    /// canonical form, see the module docs): equal polynomials give the same
+    /// node. `prune_rel` as in [`ExprPool::from_poly`].
+    pub fn simplify(&mut self, e: ExprId, prune_rel: f64) -> Result<ExprId, SymbolicError> {
+        let p = self.expand(e, &ExpandOptions::default())?;
+        Ok(self.from_poly(&p, prune_rel))
+    }
+}
