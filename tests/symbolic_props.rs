@@ -1,0 +1,227 @@
+//! Property tests of the expression layer: simplification preserves value,
+//! tape evaluation equals tree evaluation, derivatives match central finite
+//! differences, interval enclosures contain sampled values, and the
+//! polynomial canonical form preserves value.
+
+use proptest::prelude::*;
+use syncc::symbolic::{Env, ExprId, ExprPool, Interval, IntervalEnv, Tape, Var};
+
+/// A reference expression tree, evaluated directly in f64 (no simplification).
+#[derive(Clone, Debug)]
+enum T {
+    C(f64),
+    P(u32),
+    Q(u32),
+    Dq(u32),
+    Add(Box<T>, Box<T>),
+    Sub(Box<T>, Box<T>),
+    Mul(Box<T>, Box<T>),
+    /// a / (b^2 + 1): never divides by zero
+    Div(Box<T>, Box<T>),
+    Neg(Box<T>),
+    Powi(Box<T>, i32),
+    Sin(Box<T>),
+    Cos(Box<T>),
+    /// sqrt(a^2 + 1)
+    Sqrt(Box<T>),
+}
+
+fn leaf() -> impl Strategy<Value = T> {
+    prop_oneof![
+        prop_oneof![Just(0.0), Just(1.0), Just(-1.0), Just(2.0), -3.0..3.0f64].prop_map(T::C),
+        (0u32..2).prop_map(T::P),
+        (0u32..2).prop_map(T::Q),
+        (0u32..1).prop_map(T::Dq),
+    ]
+}
+
+fn tree() -> impl Strategy<Value = T> {
+    leaf().prop_recursive(4, 24, 2, |inner| {
+        let b = |x: T| Box::new(x);
+        prop_oneof![
+            (inner.clone(), inner.clone()).prop_map(move |(x, y)| T::Add(b(x), b(y))),
+            (inner.clone(), inner.clone()).prop_map(move |(x, y)| T::Sub(b(x), b(y))),
+            (inner.clone(), inner.clone()).prop_map(move |(x, y)| T::Mul(b(x), b(y))),
+            (inner.clone(), inner.clone()).prop_map(move |(x, y)| T::Div(b(x), b(y))),
+            inner.clone().prop_map(move |x| T::Neg(b(x))),
+            (inner.clone(), 0i32..4).prop_map(move |(x, n)| T::Powi(b(x), n)),
+            inner.clone().prop_map(move |x| T::Sin(b(x))),
+            inner.clone().prop_map(move |x| T::Cos(b(x))),
+            inner.prop_map(move |x| T::Sqrt(b(x))),
+        ]
+    })
+}
+
+fn direct(t: &T, p: &[f64], q: &[f64], dq: &[f64]) -> f64 {
+    let r = |x: &T| direct(x, p, q, dq);
+    match t {
+        T::C(c) => *c,
+        T::P(i) => p[*i as usize],
+        T::Q(i) => q[*i as usize],
+        T::Dq(i) => dq[*i as usize],
+        T::Add(a, b) => r(a) + r(b),
+        T::Sub(a, b) => r(a) - r(b),
+        T::Mul(a, b) => r(a) * r(b),
+        T::Div(a, b) => r(a) / (r(b) * r(b) + 1.0),
+        T::Neg(a) => -r(a),
+        T::Powi(a, n) => r(a).powi(*n),
+        T::Sin(a) => r(a).sin(),
+        T::Cos(a) => r(a).cos(),
+        T::Sqrt(a) => (r(a) * r(a) + 1.0).sqrt(),
+    }
+}
+
+fn build(t: &T, pool: &mut ExprPool) -> ExprId {
+    match t {
+        T::C(c) => pool.constant(*c),
+        T::P(i) => pool.param(*i),
+        T::Q(i) => pool.q(*i),
+        T::Dq(i) => pool.dq(*i),
+        T::Add(a, b) => {
+            let (x, y) = (build(a, pool), build(b, pool));
+            pool.add(x, y)
+        }
+        T::Sub(a, b) => {
+            let (x, y) = (build(a, pool), build(b, pool));
+            pool.sub(x, y)
+        }
+        T::Mul(a, b) => {
+            let (x, y) = (build(a, pool), build(b, pool));
+            pool.mul(x, y)
+        }
+        T::Div(a, b) => {
+            let (x, y) = (build(a, pool), build(b, pool));
+            let y2 = pool.powi(y, 2);
+            let one = pool.one();
+            let den = pool.add(y2, one);
+            pool.div(x, den)
+        }
+        T::Neg(a) => {
+            let x = build(a, pool);
+            pool.neg(x)
+        }
+        T::Powi(a, n) => {
+            let x = build(a, pool);
+            pool.powi(x, *n)
+        }
+        T::Sin(a) => {
+            let x = build(a, pool);
+            pool.sin(x)
+        }
+        T::Cos(a) => {
+            let x = build(a, pool);
+            pool.cos(x)
+        }
+        T::Sqrt(a) => {
+            let x = build(a, pool);
+            let x2 = pool.powi(x, 2);
+            let one = pool.one();
+            let s = pool.add(x2, one);
+            pool.sqrt(s)
+        }
+    }
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    if !a.is_finite() || !b.is_finite() {
+        return a.is_nan() && b.is_nan() || a == b;
+    }
+    (a - b).abs() <= rel * (1.0 + a.abs().max(b.abs()))
+}
+
+fn point() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, Vec<f64>)> {
+    (
+        prop::collection::vec(-2.0..2.0f64, 2),
+        prop::collection::vec(-2.0..2.0f64, 2),
+        prop::collection::vec(-2.0..2.0f64, 1),
+    )
+}
+
+const INPUTS: [Var; 5] = [Var::Param(0), Var::Param(1), Var::Q(0), Var::Q(1), Var::Dq(0)];
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn simplification_preserves_value(t in tree(), (p, q, dq) in point()) {
+        let mut pool = ExprPool::new();
+        let e = build(&t, &mut pool);
+        let env = Env { params: &p, q: &q, dq: &dq, t: 0.0 };
+        let v = pool.eval(e, &env).unwrap();
+        let r = direct(&t, &p, &q, &dq);
+        prop_assert!(close(v, r, 1e-9), "simplified {} = {v}, direct {r}", pool.display(e));
+    }
+
+    #[test]
+    fn tape_equals_tree(ts in prop::collection::vec(tree(), 1..4), (p, q, dq) in point()) {
+        let mut pool = ExprPool::new();
+        let outs: Vec<ExprId> = ts.iter().map(|t| build(t, &mut pool)).collect();
+        let tape = Tape::compile(&pool, &outs, &INPUTS).unwrap();
+        let mut scratch = tape.scratch();
+        let mut y = vec![0.0; outs.len()];
+        let x = [p[0], p[1], q[0], q[1], dq[0]];
+        tape.eval(&x, &mut scratch, &mut y).unwrap();
+        // twice, to catch state left in reused registers
+        tape.eval(&x, &mut scratch, &mut y).unwrap();
+        let env = Env { params: &p, q: &q, dq: &dq, t: 0.0 };
+        for (k, &o) in outs.iter().enumerate() {
+            let v = pool.eval(o, &env).unwrap();
+            prop_assert!(close(y[k], v, 1e-12), "tape {} vs tree {v} for {}", y[k], pool.display(o));
+        }
+    }
+
+    #[test]
+    fn derivative_matches_finite_differences(t in tree(), (p, q, dq) in point(), which in 0usize..3) {
+        let mut pool = ExprPool::new();
+        let e = build(&t, &mut pool);
+        let var = [Var::Q(0), Var::Param(1), Var::Dq(0)][which];
+        let de = pool.diff(e, var);
+        let h = 1e-5;
+        let at = |delta: f64| {
+            let (mut p2, mut q2, mut dq2) = (p.clone(), q.clone(), dq.clone());
+            match var {
+                Var::Q(0) => q2[0] += delta,
+                Var::Param(1) => p2[1] += delta,
+                _ => dq2[0] += delta,
+            }
+            direct(&t, &p2, &q2, &dq2)
+        };
+        let fd = (at(h) - at(-h)) / (2.0 * h);
+        let env = Env { params: &p, q: &q, dq: &dq, t: 0.0 };
+        let d = pool.eval(de, &env).unwrap();
+        let scale = 1.0 + at(0.0).abs() + d.abs();
+        prop_assume!(fd.is_finite() && scale < 1e4);
+        prop_assert!((d - fd).abs() <= 1e-4 * scale, "d/d{:?} {} = {d}, fd {fd}", var, pool.display(e));
+    }
+
+    #[test]
+    fn interval_encloses_samples(
+        t in tree(),
+        c in prop::collection::vec(-1.5..1.5f64, 5),
+        w in prop::collection::vec(0.0..1.0f64, 5),
+        fr in prop::collection::vec(prop::collection::vec(0.0..=1.0f64, 5), 16),
+    ) {
+        let mut pool = ExprPool::new();
+        let e = build(&t, &mut pool);
+        let iv = |k: usize| Interval::new(c[k] - w[k], c[k] + w[k]);
+        let env = IntervalEnv { params: vec![iv(0), iv(1)], q: vec![iv(2), iv(3)], dq: vec![iv(4)], t: Interval::point(0.0) };
+        let r = pool.eval_interval(e, &env).unwrap();
+        for f in &fr {
+            let x: Vec<f64> = (0..5).map(|k| iv(k).lo + f[k] * (iv(k).hi - iv(k).lo)).collect();
+            let v = direct(&t, &x[0..2], &x[2..4], &x[4..5]);
+            // no directed rounding: allow a few ulps of slack
+            let slack = 1e-12 * (1.0 + v.abs());
+            prop_assert!(r.lo - slack <= v && v <= r.hi + slack, "{} = {v} outside [{}, {}]", pool.display(e), r.lo, r.hi);
+        }
+    }
+
+    #[test]
+    fn polynomial_canonical_form_preserves_value(t in tree(), (p, q, dq) in point()) {
+        let mut pool = ExprPool::new();
+        let e = build(&t, &mut pool);
+        let s = pool.simplify(e, 0.0).unwrap();
+        let env = Env { params: &p, q: &q, dq: &dq, t: 0.0 };
+        let (a, b) = (pool.eval(e, &env).unwrap(), pool.eval(s, &env).unwrap());
+        prop_assert!(close(a, b, 1e-9), "{} = {a} but canonical {} = {b}", pool.display(e), pool.display(s));
+    }
+}
