@@ -3,8 +3,9 @@
 //!
 //! 1. Atom analysis: `D` is expanded ([`ExprPool::expand`], trigonometric
 //!    canonical form) into a polynomial whose symbols are the *atoms*:
-//!    uncertain parameters (their interval), `cos q_k` / `sin q_k` (range from
-//!    the joint limit by interval arithmetic, else `[-1, 1]`), joint angles
+//!    uncertain parameters (their interval), `cos(f.q)` / `sin(f.q)` of
+//!    integer angle combinations such as `cos(q2 + q3)` (range from the joint
+//!    limits by interval arithmetic, else `[-1, 1]`), joint angles
 //!    appearing polynomially (need a joint limit), and opaque non-polynomial
 //!    subterms (range by interval arithmetic). Certain parameters are folded.
 //! 2. Lifting: a monomial is multi-affine iff every atom appears with
@@ -35,7 +36,7 @@ pub use error::PolytopeError;
 pub use pd::{check_positive_definite, PdCheck, PdOptions, RealPoint};
 
 use crate::symbolic::{
-    Env, ExpandOptions, ExprPool, Interval, IntervalEnv, Node, Poly, Sym, SymMatrix, Var,
+    Env, ExpandOptions, ExprPool, Freq, Interval, IntervalEnv, Node, Poly, Sym, SymMatrix, Var,
 };
 
 /// Default vertex-count limit.
@@ -111,10 +112,10 @@ impl Default for PolytopeOptions {
 pub enum AtomKind {
     /// An uncertain parameter.
     Parameter(u32),
-    /// `cos q_k`.
-    Cos(u32),
-    /// `sin q_k`.
-    Sin(u32),
+    /// `cos` of an integer combination of joint angles.
+    Cos,
+    /// `sin` of an integer combination of joint angles.
+    Sin,
     /// A joint angle appearing polynomially.
     Angle(u32),
     /// A non-polynomial subterm.
@@ -261,13 +262,21 @@ fn eval_entries(entries: &[Vec<Term>], n: usize, atom_values: &[f64]) -> DMatrix
 fn sym_value(pool: &ExprPool, s: Sym, env: &Env<'_>) -> Result<f64, PolytopeError> {
     Ok(match s {
         Sym::Param(i) => env.get(Var::Param(i))?,
-        Sym::Cos(k) => env.get(Var::Q(k))?.cos(),
-        Sym::Sin(k) => env.get(Var::Q(k))?.sin(),
+        Sym::Cos(f) => freq_value(f, env)?.cos(),
+        Sym::Sin(f) => freq_value(f, env)?.sin(),
         Sym::Q(k) => env.get(Var::Q(k))?,
         Sym::Opaque(id) => pool.eval(id, env)?,
         Sym::Dq(k) => env.get(Var::Dq(k))?,
         Sym::Time => env.t,
     })
+}
+
+fn freq_value(f: Freq, env: &Env<'_>) -> Result<f64, PolytopeError> {
+    let mut a = 0.0;
+    for (k, n) in f.terms() {
+        a += n as f64 * env.get(Var::Q(k))?;
+    }
+    Ok(a)
 }
 
 fn fmt_iv(iv: Interval) -> String {
@@ -295,28 +304,34 @@ fn base_atom(
                 _ => return Err(PolytopeError::UnknownParameter { name }),
             }
         }
-        Sym::Cos(k) | Sym::Sin(k) => {
+        Sym::Cos(f) | Sym::Sin(f) => {
             let is_cos = matches!(s, Sym::Cos(_));
-            let f = if is_cos { "cos" } else { "sin" };
-            let name = format!("{f}({})", qname(k));
-            let (range, origin) = match limit(k) {
-                Some(l) => {
-                    let r = if is_cos { l.cos() } else { l.sin() };
-                    (
-                        r,
-                        format!("{f} of joint angle {} over its limit {}", qname(k), fmt_iv(l)),
-                    )
+            let fname = if is_cos { "cos" } else { "sin" };
+            let angle = f.angle_name();
+            let name = format!("{fname}({angle})");
+            // the angle's range by interval arithmetic over the joint limits
+            let mut range_angle = Some(Interval::point(0.0));
+            let mut lims = Vec::new();
+            for (k, n) in f.terms() {
+                match (limit(k), range_angle) {
+                    (Some(l), Some(r)) => {
+                        lims.push(format!("{} in {}", qname(k), fmt_iv(l)));
+                        range_angle = Some(r.add(Interval::point(n as f64).mul(l)));
+                    }
+                    _ => range_angle = None,
                 }
+            }
+            let (range, origin) = match range_angle {
+                Some(r) => (
+                    if is_cos { r.cos() } else { r.sin() },
+                    format!("{fname} of {angle} over joint limits {}", lims.join(", ")),
+                ),
                 None => (
                     Interval::new(-1.0, 1.0),
-                    format!("{f} of joint angle {} (no joint limit)", qname(k)),
+                    format!("{fname} of {angle} (a joint without limit)"),
                 ),
             };
-            let kind = if is_cos {
-                AtomKind::Cos(k)
-            } else {
-                AtomKind::Sin(k)
-            };
+            let kind = if is_cos { AtomKind::Cos } else { AtomKind::Sin };
             (name, kind, range, origin)
         }
         Sym::Q(k) => match limit(k) {

@@ -330,6 +330,7 @@ pub fn check_skew_symmetry(
                 let n2 = pool.neg(bji);
                 terms.push(vec![h1, n1, h2, n2]);
                 let r = pool.sub(lhs, rhs);
+                let r = pool.simplify(r, 1e-12).unwrap_or(r);
                 residuals.push(pool.display(r));
             }
         }

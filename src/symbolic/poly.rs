@@ -1,13 +1,18 @@
 //! Expansion of an expression into a canonical sparse polynomial
 //! ([`Poly`]) over symbols ([`Sym`]): parameters, joint angles, velocities,
-//! time, `cos q_k`, `sin q_k`, and opaque subterms (anything that is not a
-//! polynomial, e.g. `sqrt(..)`, `x / y`, `sin(m1)`).
+//! time, trigonometric terms `cos(f.q)` / `sin(f.q)` of integer angle
+//! combinations `f.q = sum f_k q_k`, and opaque subterms (anything that is
+//! not a polynomial, e.g. `sqrt(..)`, `x / y`, `sin(m1)`).
 //!
-//! With [`ExpandOptions::trig`], `sin`/`cos` of an integer combination of
-//! joint angles plus a constant are expanded by the angle-addition formulas
-//! into polynomials in `cos q_k`, `sin q_k`, and `sin^2 q_k` is rewritten to
-//! `1 - cos^2 q_k`; the result is canonical modulo `sin^2 + cos^2 = 1`, so a
-//! trigonometric polynomial identity becomes a coefficient-wise comparison.
+//! Trigonometric canonical form (with [`ExpandOptions::trig`]): `sin`/`cos`
+//! of an integer combination of joint angles plus a constant become Fourier
+//! modes; every monomial carries at most one mode (products are reduced by
+//! the product-to-sum formulas, e.g. `cos a cos b = (cos(a-b) + cos(a+b))/2`),
+//! and the frequency vector's first nonzero entry is positive (`cos(-f) =
+//! cos f`, `sin(-f) = -sin f`). Fourier modes are linearly independent, so a
+//! trigonometric polynomial identity (including `sin^2 + cos^2 = 1` and the
+//! angle-addition formulas) becomes a coefficient-wise comparison, and the
+//! form keeps `cos(q2 + q3)` as one term (what the polytope wants as an atom).
 
 use std::collections::{BTreeMap, HashMap};
 
@@ -16,15 +21,115 @@ use serde::Serialize;
 use super::error::SymbolicError;
 use super::expr::{ExprId, ExprPool, Node};
 
+/// Largest number of joints a Fourier frequency vector can address.
+pub const MAX_TRIG_JOINTS: usize = 12;
+
+/// An integer frequency vector `f` (the angle `f.q = sum f_k q_k`), canonical
+/// when its first nonzero entry is positive.
+/// Ordered by the number of joints involved, then joint by joint (so
+/// `q2 < q3 < q2 + q3`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct Freq(pub [i8; MAX_TRIG_JOINTS]);
+
+impl Ord for Freq {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        let key = |f: &Freq| {
+            let t: Vec<(u32, i8)> = f.terms().collect();
+            (t.len(), t)
+        };
+        key(self).cmp(&key(o))
+    }
+}
+
+impl PartialOrd for Freq {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Serialize for Freq {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.angle_name())
+    }
+}
+
+impl Freq {
+    /// The zero frequency.
+    pub fn is_zero(&self) -> bool {
+        self.0.iter().all(|&x| x == 0)
+    }
+
+    fn combine(&self, o: &Freq, sign: i16) -> Option<Freq> {
+        let mut r = [0i8; MAX_TRIG_JOINTS];
+        for k in 0..MAX_TRIG_JOINTS {
+            r[k] = i8::try_from(self.0[k] as i16 + sign * o.0[k] as i16).ok()?;
+        }
+        Some(Freq(r))
+    }
+
+    /// `(canonical, sign)` with `self = sign * canonical`.
+    fn canonical(self) -> (Freq, f64) {
+        match self.0.iter().find(|&&x| x != 0) {
+            Some(&x) if x < 0 => {
+                let mut r = self.0;
+                for v in r.iter_mut() {
+                    *v = -*v;
+                }
+                (Freq(r), -1.0)
+            }
+            _ => (self, 1.0),
+        }
+    }
+
+    /// Joints with a nonzero frequency, `(joint, f_k)`.
+    pub fn terms(&self) -> impl Iterator<Item = (u32, i8)> + '_ {
+        self.0
+            .iter()
+            .enumerate()
+            .filter(|(_, &n)| n != 0)
+            .map(|(k, &n)| (k as u32, n))
+    }
+
+    /// The angle, rendered (`q2 + q3`, `2*q2 - q3`; joints 1-based).
+    pub fn angle_name(&self) -> String {
+        let mut s = String::new();
+        for (k, n) in self.terms() {
+            let mag = n.unsigned_abs();
+            if s.is_empty() {
+                if n < 0 {
+                    s.push('-');
+                }
+            } else {
+                s.push_str(if n < 0 { " - " } else { " + " });
+            }
+            if mag != 1 {
+                s.push_str(&format!("{mag}*"));
+            }
+            s.push_str(&format!("q{}", k + 1));
+        }
+        if s.is_empty() {
+            s.push('0');
+        }
+        s
+    }
+
+    /// The angle's value at joint angles `q` (missing joints count as 0).
+    pub fn angle(&self, q: &[f64]) -> f64 {
+        self.terms()
+            .map(|(k, n)| n as f64 * q.get(k as usize).copied().unwrap_or(0.0))
+            .sum()
+    }
+}
+
 /// A polynomial variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub enum Sym {
     /// Parameter `i`.
     Param(u32),
-    /// `cos q_k`.
-    Cos(u32),
-    /// `sin q_k`.
-    Sin(u32),
+    /// `cos(f.q)`, `f` canonical and nonzero.
+    Cos(Freq),
+    /// `sin(f.q)`, `f` canonical and nonzero.
+    Sin(Freq),
     /// Joint angle `q_k` appearing polynomially.
     Q(u32),
     /// Joint velocity `q'_k`.
@@ -33,6 +138,60 @@ pub enum Sym {
     Time,
     /// A non-polynomial subterm, by its node id.
     Opaque(ExprId),
+}
+
+/// A trigonometric factor `cos(f.q)` or `sin(f.q)`.
+#[derive(Clone, Copy)]
+enum Trig {
+    Cos(Freq),
+    Sin(Freq),
+}
+
+impl Sym {
+    fn as_trig(self) -> Option<Trig> {
+        match self {
+            Sym::Cos(f) => Some(Trig::Cos(f)),
+            Sym::Sin(f) => Some(Trig::Sin(f)),
+            _ => None,
+        }
+    }
+}
+
+/// `cos(f)` as `(coef, Option<sym>)`: 1 for `f = 0`.
+fn make_cos(f: Freq) -> (f64, Option<Sym>) {
+    if f.is_zero() {
+        return (1.0, None);
+    }
+    let (c, _) = f.canonical();
+    (1.0, Some(Sym::Cos(c)))
+}
+
+/// `sin(f)` as `(coef, Option<sym>)`: 0 for `f = 0`.
+fn make_sin(f: Freq) -> (f64, Option<Sym>) {
+    if f.is_zero() {
+        return (0.0, None);
+    }
+    let (c, sign) = f.canonical();
+    (sign, Some(Sym::Sin(c)))
+}
+
+/// Product of two trigonometric factors as a sum of single modes; `None` if
+/// a frequency overflows.
+fn trig_product(a: Trig, b: Trig) -> Option<[(f64, (f64, Option<Sym>)); 2]> {
+    Some(match (a, b) {
+        (Trig::Cos(x), Trig::Cos(y)) => [
+            (0.5, make_cos(x.combine(&y, -1)?)),
+            (0.5, make_cos(x.combine(&y, 1)?)),
+        ],
+        (Trig::Sin(x), Trig::Sin(y)) => [
+            (0.5, make_cos(x.combine(&y, -1)?)),
+            (-0.5, make_cos(x.combine(&y, 1)?)),
+        ],
+        (Trig::Sin(x), Trig::Cos(y)) | (Trig::Cos(y), Trig::Sin(x)) => [
+            (0.5, make_sin(x.combine(&y, 1)?)),
+            (0.5, make_sin(x.combine(&y, -1)?)),
+        ],
+    })
 }
 
 /// A monomial: symbols with positive exponents, sorted by symbol.
@@ -70,6 +229,19 @@ impl Monomial {
             }
         }
         Monomial(out)
+    }
+
+    /// Split off the (at most one) trigonometric factor.
+    fn split_trig(&self) -> (Monomial, Option<Trig>) {
+        let mut rest = Vec::with_capacity(self.0.len());
+        let mut trig = None;
+        for &(s, e) in &self.0 {
+            match s.as_trig() {
+                Some(t) if e == 1 && trig.is_none() => trig = Some(t),
+                _ => rest.push((s, e)),
+            }
+        }
+        (Monomial(rest), trig)
     }
 
     /// Total degree.
@@ -146,13 +318,33 @@ impl Poly {
         }
     }
 
-    /// `self * o`.
+    /// `self * o` (trigonometric factors reduced by product-to-sum).
     pub fn mul(&self, o: &Poly) -> Poly {
         let mut terms: BTreeMap<Monomial, f64> = BTreeMap::new();
         for (ma, &ca) in &self.terms {
+            let (ra, ta) = ma.split_trig();
             for (mb, &cb) in &o.terms {
-                let m = ma.mul(mb);
-                *terms.entry(m).or_insert(0.0) += ca * cb;
+                let (rb, tb) = mb.split_trig();
+                let rest = ra.mul(&rb);
+                let c = ca * cb;
+                let prod = match (ta, tb) {
+                    (Some(x), Some(y)) => trig_product(x, y),
+                    _ => None,
+                };
+                match prod {
+                    Some(parts) => {
+                        for (k, (sign, sym)) in parts {
+                            let m = match sym {
+                                Some(s) => rest.mul(&Monomial(vec![(s, 1)])),
+                                None => rest.clone(),
+                            };
+                            *terms.entry(m).or_insert(0.0) += c * k * sign;
+                        }
+                    }
+                    None => {
+                        *terms.entry(ma.mul(mb)).or_insert(0.0) += c;
+                    }
+                }
             }
         }
         terms.retain(|_, c| *c != 0.0);
@@ -171,41 +363,6 @@ impl Poly {
             terms: self.terms.iter().map(|(m, &c)| (m.clone(), c * k)).collect(),
             scale: self.scale * k.abs(),
         }
-    }
-
-    /// Rewrite `sin^2 q_k` as `1 - cos^2 q_k` until every `sin q_k` has exponent <= 1.
-    fn reduce_trig(&self) -> Poly {
-        let mut out = Poly {
-            terms: BTreeMap::new(),
-            scale: self.scale,
-        };
-        for (m, &c) in &self.terms {
-            let mut base = Monomial::default();
-            let mut extra = Poly::constant(1.0);
-            for &(s, e) in &m.0 {
-                match s {
-                    Sym::Sin(k) if e >= 2 => {
-                        if e % 2 == 1 {
-                            base = base.mul(&Monomial(vec![(s, 1)]));
-                        }
-                        let one_minus_c2 = Poly::constant(1.0)
-                            .add_scaled(&Poly::sym(Sym::Cos(k)).mul(&Poly::sym(Sym::Cos(k))), -1.0);
-                        for _ in 0..e / 2 {
-                            extra = extra.mul(&one_minus_c2);
-                        }
-                    }
-                    _ => base = base.mul(&Monomial(vec![(s, e)])),
-                }
-            }
-            let mut bp = Poly::constant(0.0);
-            bp.terms.insert(base, c);
-            let t = bp.mul(&extra);
-            for (mm, cc) in t.terms {
-                *out.terms.entry(mm).or_insert(0.0) += cc;
-            }
-        }
-        out.terms.retain(|_, c| *c != 0.0);
-        out
     }
 
     /// Does every coefficient of `self - o` vanish up to `rel_tol` times the
@@ -307,7 +464,6 @@ impl ExprPool {
     ) -> Result<Poly, SymbolicError> {
         let g = |x: ExprId| memo.get(&x).cloned().unwrap_or_default();
         let opaque = || Poly::sym(Sym::Opaque(id));
-        let reduce = |p: Poly| if opts.trig { p.reduce_trig() } else { p };
         Ok(match self.node(id) {
             Node::Const(c) => Poly::constant(c),
             Node::Param(i) => match opts.param_values.get(i as usize).copied().flatten() {
@@ -318,7 +474,7 @@ impl ExprPool {
             Node::Dq(k) => Poly::sym(Sym::Dq(k)),
             Node::Time => Poly::sym(Sym::Time),
             Node::Add(a, b) => g(a).add_scaled(&g(b), 1.0),
-            Node::Mul(a, b) => reduce(g(a).mul(&g(b))),
+            Node::Mul(a, b) => g(a).mul(&g(b)),
             Node::Div(a, b) => match g(b).as_const() {
                 Some(c) if c != 0.0 => g(a).scaled(1.0 / c),
                 _ => opaque(),
@@ -327,7 +483,7 @@ impl ExprPool {
                 let base = g(a);
                 let mut acc = Poly::constant(1.0);
                 for _ in 0..n {
-                    acc = reduce(acc.mul(&base));
+                    acc = acc.mul(&base);
                     if acc.terms.len() > opts.max_terms {
                         return Err(SymbolicError::ExpansionTooLarge {
                             limit: opts.max_terms,
@@ -338,25 +494,24 @@ impl ExprPool {
             }
             Node::Sin(a) | Node::Cos(a) if opts.trig => {
                 let is_sin = matches!(self.node(id), Node::Sin(_));
-                match linear_angle(self, a) {
-                    Some((lin, c0)) => {
-                        let (mut s, mut c) = (Poly::constant(c0.sin()), Poly::constant(c0.cos()));
-                        for (&k, &n) in &lin {
-                            let sign = if n < 0 { -1.0 } else { 1.0 };
-                            let (sk, ck) = (Poly::sym(Sym::Sin(k)), Poly::sym(Sym::Cos(k)));
-                            for _ in 0..n.unsigned_abs() {
-                                // sin(x + s q) = sin x cos q + s cos x sin q
-                                // cos(x + s q) = cos x cos q - s sin x sin q
-                                let ns = s.mul(&ck).add_scaled(&c.mul(&sk), sign);
-                                let nc = c.mul(&ck).add_scaled(&s.mul(&sk), -sign);
-                                s = reduce(ns);
-                                c = reduce(nc);
-                            }
-                        }
+                match linear_angle(self, a).and_then(|(lin, c0)| {
+                    let mut f = [0i8; MAX_TRIG_JOINTS];
+                    for (&k, &n) in &lin {
+                        *f.get_mut(k as usize)? = i8::try_from(n).ok()?;
+                    }
+                    Some((Freq(f), c0))
+                }) {
+                    Some((f, c0)) => {
+                        let mode = |(k, s): (f64, Option<Sym>)| match s {
+                            Some(s) => Poly::sym(s).scaled(k),
+                            None => Poly::constant(k),
+                        };
+                        let (cf, sf) = (mode(make_cos(f)), mode(make_sin(f)));
+                        // cos(f + c) = cos c cos f - sin c sin f; sin(f + c) = cos c sin f + sin c cos f
                         if is_sin {
-                            s
+                            sf.scaled(c0.cos()).add_scaled(&cf, c0.sin())
                         } else {
-                            c
+                            cf.scaled(c0.cos()).add_scaled(&sf, -c0.sin())
                         }
                     }
                     None => opaque(),
@@ -396,13 +551,13 @@ impl ExprPool {
             for &(s, e) in &m.0 {
                 let base = match s {
                     Sym::Param(i) => self.param(i),
-                    Sym::Cos(k) => {
-                        let q = self.q(k);
-                        self.cos(q)
+                    Sym::Cos(f) => {
+                        let ang = self.freq_angle(f);
+                        self.cos(ang)
                     }
-                    Sym::Sin(k) => {
-                        let q = self.q(k);
-                        self.sin(q)
+                    Sym::Sin(f) => {
+                        let ang = self.freq_angle(f);
+                        self.sin(ang)
                     }
                     Sym::Q(k) => self.q(k),
                     Sym::Dq(k) => self.dq(k),
@@ -415,6 +570,18 @@ impl ExprPool {
             terms.push(f);
         }
         self.sum(terms)
+    }
+
+    /// The angle `f.q` as an expression.
+    pub fn freq_angle(&mut self, f: Freq) -> ExprId {
+        let mut acc = self.zero();
+        for (k, n) in f.terms() {
+            let q = self.q(k);
+            let c = self.constant(n as f64);
+            let t = self.mul(c, q);
+            acc = self.add(acc, t);
+        }
+        acc
     }
 
     /// Canonical simplification by polynomial expansion (trigonometric
