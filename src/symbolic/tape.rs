@@ -16,6 +16,8 @@ pub enum Instr {
     Add(u32, u32, u32),
     /// `r[d] = r[a] * r[b]`
     Mul(u32, u32, u32),
+    /// `r[d] = r[a] * r[b] + r[c]` (two roundings, same as the tree)
+    MulAdd(u32, u32, u32, u32),
     /// `r[d] = r[a] / r[b]`
     Div(u32, u32, u32),
     /// `r[d] = r[a] * r[a]`
@@ -68,10 +70,46 @@ impl Tape {
         inputs: &[Var],
     ) -> Result<Tape, SymbolicError> {
         let order = pool.reachable(outputs);
+        // fusion: a product used exactly once, by a sum, becomes part of a
+        // multiply-add instruction (fewer dispatches, no temporary)
+        let mut uses: HashMap<ExprId, usize> = HashMap::new();
+        for &e in &order {
+            for c in pool.children(e) {
+                *uses.entry(c).or_insert(0) += 1;
+            }
+        }
+        let is_output: std::collections::HashSet<ExprId> = outputs.iter().copied().collect();
+        let fusable = |m: ExprId| {
+            matches!(pool.node(m), Node::Mul(..))
+                && uses.get(&m) == Some(&1)
+                && !is_output.contains(&m)
+        };
+        let mut fused: std::collections::HashSet<ExprId> = std::collections::HashSet::new();
+        let mut fma: HashMap<ExprId, (ExprId, ExprId, ExprId)> = HashMap::new();
+        for &e in &order {
+            if let Node::Add(a, b) = pool.node(e) {
+                let pick = if fusable(a) { Some((a, b)) } else if fusable(b) { Some((b, a)) } else { None };
+                if let Some((m, other)) = pick {
+                    if let Node::Mul(x, y) = pool.node(m) {
+                        fused.insert(m);
+                        fma.insert(e, (x, y, other));
+                    }
+                }
+            }
+        }
+        let eff_children = |e: ExprId| -> Vec<ExprId> {
+            match fma.get(&e) {
+                Some(&(x, y, o)) => vec![x, y, o],
+                None => pool.children(e),
+            }
+        };
         // last use (position in `order`) of every node; outputs live forever
         let mut last_use: HashMap<ExprId, usize> = HashMap::new();
         for (i, &e) in order.iter().enumerate() {
-            for c in pool.children(e) {
+            if fused.contains(&e) {
+                continue;
+            }
+            for c in eff_children(e) {
                 last_use.insert(c, i);
             }
         }
@@ -127,13 +165,13 @@ impl Tape {
         let mut done: std::collections::HashSet<ExprId> = std::collections::HashSet::new();
 
         for (i, &e) in order.iter().enumerate() {
-            if pool.children(e).is_empty() {
-                continue; // leaves already have registers
+            if pool.children(e).is_empty() || fused.contains(&e) {
+                continue; // leaves already have registers; fused products live in their sum
             }
             let r = |x: ExprId, reg: &HashMap<ExprId, u32>| reg.get(&x).copied().unwrap_or(0);
             let node = pool.node(e);
             // release operands whose last use is here (before allocating dst)
-            let children = pool.children(e);
+            let children = eff_children(e);
             let release = |x: ExprId, free: &mut Vec<u32>, reg: &HashMap<ExprId, u32>| {
                 if last_use.get(&x) == Some(&i) {
                     if let Some(&rx) = reg.get(&x) {
@@ -185,6 +223,7 @@ impl Tape {
                 }
             };
             let ins = match node {
+                Node::Add(..) if ops.len() == 3 => Instr::MulAdd(d, ops[0], ops[1], ops[2]),
                 Node::Add(..) => Instr::Add(d, ops[0], ops[1]),
                 Node::Mul(..) => Instr::Mul(d, ops[0], ops[1]),
                 Node::Div(..) => Instr::Div(d, ops[0], ops[1]),
@@ -290,6 +329,9 @@ impl Tape {
             match *ins {
                 Instr::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
                 Instr::Mul(d, a, b) => r[d as usize] = r[a as usize] * r[b as usize],
+                Instr::MulAdd(d, a, b, c) => {
+                    r[d as usize] = r[a as usize] * r[b as usize] + r[c as usize]
+                }
                 Instr::Div(d, a, b) => r[d as usize] = r[a as usize] / r[b as usize],
                 Instr::Square(d, a) => {
                     let x = r[a as usize];
