@@ -20,7 +20,15 @@ struct Planar2 {
 impl Planar2 {
     #[inline(never)]
     fn abc(&self, q: &[f64; 2], dq: &[f64; 2], out: &mut [f64; 10]) {
-        let Planar2 { m1, m2, l1, l2, lc1, lc2, g } = *self;
+        let Planar2 {
+            m1,
+            m2,
+            l1,
+            l2,
+            lc1,
+            lc2,
+            g,
+        } = *self;
         let i1 = m1 * l1 * l1 / 12.0;
         let i2 = m2 * l2 * l2 / 12.0;
         let (s2, c2) = q[1].sin_cos();

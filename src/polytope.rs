@@ -316,7 +316,7 @@ fn base_atom(
                 match (limit(k), range_angle) {
                     (Some(l), Some(r)) => {
                         lims.push(format!("{} in {}", qname(k), fmt_iv(l)));
-                        range_angle = Some(r.add(Interval::point(n as f64).mul(l)));
+                        range_angle = Some(r.plus(Interval::point(n as f64).times(l)));
                     }
                     _ => range_angle = None,
                 }
@@ -341,16 +341,20 @@ fn base_atom(
                 l,
                 format!("joint angle {} within its limit", qname(k)),
             ),
-            None => return Err(PolytopeError::UnboundedAngle { joint: k as usize + 1 }),
+            None => {
+                return Err(PolytopeError::UnboundedAngle {
+                    joint: k as usize + 1,
+                })
+            }
         },
         Sym::Opaque(id) => {
             let text = pool.display(id);
-            let r = pool
-                .eval_interval(id, &ubox.interval_env())
-                .map_err(|e| PolytopeError::AtomRange {
+            let r = pool.eval_interval(id, &ubox.interval_env()).map_err(|e| {
+                PolytopeError::AtomRange {
                     atom: text.clone(),
                     reason: e.to_string(),
-                })?;
+                }
+            })?;
             if !r.is_bounded() {
                 return Err(PolytopeError::AtomRange {
                     atom: text,
@@ -481,13 +485,15 @@ pub fn build_polytope(
             p.terms
                 .iter()
                 .map(|(m, &c)| {
-                    let mut ids: Vec<usize> = m
-                        .0
-                        .iter()
-                        .filter_map(|&(s, e)| index.get(&(s, e)).copied())
-                        .collect();
+                    let mut ids: Vec<usize> =
+                        m.0.iter()
+                            .filter_map(|&(s, e)| index.get(&(s, e)).copied())
+                            .collect();
                     ids.sort_unstable();
-                    Term { coef: c, atoms: ids }
+                    Term {
+                        coef: c,
+                        atoms: ids,
+                    }
                 })
                 .collect()
         })

@@ -31,6 +31,8 @@ pub use checks::{
 pub use error::SymbolicError;
 pub use expr::{Env, ExprId, ExprPool, Node, Var};
 pub use interval::{Interval, IntervalEnv};
-pub use matrix::{christoffel_coriolis, gravity_from_potential, inertia_from_kinetic_energy, SymMatrix};
+pub use matrix::{
+    christoffel_coriolis, gravity_from_potential, inertia_from_kinetic_energy, SymMatrix,
+};
 pub use poly::{ExpandOptions, Freq, Monomial, Poly, Sym, MAX_TRIG_JOINTS};
 pub use tape::{Instr, Tape, TapeScratch};

@@ -61,7 +61,10 @@ struct RealD {
 
 impl RealD {
     fn new(pool: &ExprPool, a: &SymMatrix) -> Self {
-        let inputs: Vec<Var> = (0..7).map(Var::Param).chain([Var::Q(0), Var::Q(1)]).collect();
+        let inputs: Vec<Var> = (0..7)
+            .map(Var::Param)
+            .chain([Var::Q(0), Var::Q(1)])
+            .collect();
         RealD {
             tape: Tape::compile(pool, a.entries(), &inputs).unwrap(),
         }
@@ -116,7 +119,11 @@ fn multi_affine_form_reproduces_the_model_at_real_points() {
         let vals = p.atom_values_at(&pool, &params, &[0.0, q2]).unwrap();
         // the real point maps into the atom box
         for (atom, v) in p.atoms.iter().zip(&vals) {
-            assert!(atom.range.contains(*v), "{} = {v} outside its range", atom.name);
+            assert!(
+                atom.range.contains(*v),
+                "{} = {v} outside its range",
+                atom.name
+            );
         }
         let d1 = to2(&p.matrix_at(&vals));
         let d2 = real.at(m1, m2, l1, l2, q2);
@@ -143,7 +150,11 @@ fn lifted_vertex_set_is_sound_for_random_h() {
             rng.gen_range(-1.0..1.0),
         );
         // symmetric (the LMI's H) for even draws, general for odd ones
-        let r = if checked % 2 == 0 { (r + r.transpose()) * 0.5 } else { r };
+        let r = if checked % 2 == 0 {
+            (r + r.transpose()) * 0.5
+        } else {
+            r
+        };
         let mut h = Matrix2::identity() + r;
         if vertex_min(&h, &p) <= 0.0 {
             // bisect on I + t R towards the boundary of the vertex-feasible set
@@ -170,11 +181,17 @@ fn lifted_vertex_set_is_sound_for_random_h() {
                 rng.gen_range(-std::f64::consts::PI..=std::f64::consts::PI),
             );
             let v = lmin_hd(&h, &d);
-            assert!(v > 0.0, "H = {h} passes all vertices (min {vmin}) but fails at a real point ({v})");
+            assert!(
+                v > 0.0,
+                "H = {h} passes all vertices (min {vmin}) but fails at a real point ({v})"
+            );
         }
         checked += 1;
     }
-    assert!(near_boundary >= 6, "too few near-boundary cases: {near_boundary}");
+    assert!(
+        near_boundary >= 6,
+        "too few near-boundary cases: {near_boundary}"
+    );
 }
 
 /// The naive vertex set of the paper / YALMIP: m1, m2, l1, l2, cos q2 at
@@ -241,7 +258,9 @@ fn vertex_limit_names_the_atoms_before_enumerating() {
     insta::assert_debug_snapshot!("vertex_limit_error", e);
     // a huge atom count is refused without enumerating (no hang, no OOM)
     let mut pool = ExprPool::new();
-    let ps: Vec<_> = (0..80).map(|i| pool.param_named(&format!("p{i}"))).collect();
+    let ps: Vec<_> = (0..80)
+        .map(|i| pool.param_named(&format!("p{i}")))
+        .collect();
     let s = pool.sum(ps);
     let a = SymMatrix::from_rows(vec![vec![s]]).unwrap();
     let ub = UncertaintyBox {
@@ -289,7 +308,11 @@ fn joint_limits_tighten_trig_atoms_and_angle_atoms_need_limits() {
     ub.joint_limits = vec![None, Some(Interval::new(0.0, std::f64::consts::FRAC_PI_2))];
     let p = build_polytope(&pool, &m.a, &ub, &PolytopeOptions::default()).unwrap();
     let c = p.atoms.iter().find(|a| a.name == "cos(q2)").unwrap();
-    assert!(c.range.lo >= 0.0 && c.range.lo < 1e-15 && c.range.hi == 1.0, "{:?}", c.range);
+    assert!(
+        c.range.lo >= 0.0 && c.range.lo < 1e-15 && c.range.hi == 1.0,
+        "{:?}",
+        c.range
+    );
     // q appearing outside sin/cos without a limit is refused
     let q = pool.q(0);
     let one = pool.one();

@@ -5,8 +5,9 @@
 use syncc::polytope::{check_positive_definite, ParamRange, PdCheck, PdOptions, UncertaintyBox};
 use syncc::symbolic::models::{planar2, planar_rod_arm};
 use syncc::symbolic::{
-    check_skew_symmetry, check_symmetric, christoffel_coriolis, gravity_from_potential, CheckOptions,
-    Env, Evidence, ExprPool, Interval, SampleBox, SkewCheck, SymMatrix, SymmetryCheck, Tape, Var,
+    check_skew_symmetry, check_symmetric, christoffel_coriolis, gravity_from_potential,
+    CheckOptions, Env, Evidence, ExprPool, Interval, SampleBox, SkewCheck, SymMatrix,
+    SymmetryCheck, Tape, Var,
 };
 
 /// Arm 1 of the paper: m in [10, 12], l in [0.4, 0.5], lc = 0.3, g = 9.8.
@@ -46,14 +47,21 @@ fn planar2_passes_all_checks() {
     let o = CheckOptions::default();
     assert_eq!(
         check_symmetric(&mut pool, &m.a, &sb, &o).unwrap(),
-        SymmetryCheck::Symmetric { evidence: Evidence::Symbolic }
+        SymmetryCheck::Symmetric {
+            evidence: Evidence::Symbolic
+        }
     );
     assert_eq!(
         check_skew_symmetry(&mut pool, &m.a, &m.b, &sb, &o).unwrap(),
-        SkewCheck::Holds { evidence: Evidence::Symbolic }
+        SkewCheck::Holds {
+            evidence: Evidence::Symbolic
+        }
     );
     let pd = check_positive_definite(&pool, &m.a, &paper_ubox(), &PdOptions::default()).unwrap();
-    assert!(matches!(pd, PdCheck::PositiveDefinite { vertices: 64, .. }), "{pd:?}");
+    assert!(
+        matches!(pd, PdCheck::PositiveDefinite { vertices: 64, .. }),
+        "{pd:?}"
+    );
 }
 
 #[test]
@@ -62,12 +70,19 @@ fn auto_coriolis_reproduces_the_paper_b_and_satisfies_skew_symmetry() {
     let m = planar2(&mut pool).unwrap();
     let b = christoffel_coriolis(&mut pool, &m.a, 2).unwrap();
     for (x, y) in b.entries().iter().zip(m.b.entries()) {
-        assert!(pool.poly_equal(*x, *y, 1e-12).unwrap(), "{} vs {}", pool.display(*x), pool.display(*y));
+        assert!(
+            pool.poly_equal(*x, *y, 1e-12).unwrap(),
+            "{} vs {}",
+            pool.display(*x),
+            pool.display(*y)
+        );
     }
     let sb = SampleBox::with_params(paper_box(), 2);
     assert_eq!(
         check_skew_symmetry(&mut pool, &m.a, &b, &sb, &CheckOptions::default()).unwrap(),
-        SkewCheck::Holds { evidence: Evidence::Symbolic }
+        SkewCheck::Holds {
+            evidence: Evidence::Symbolic
+        }
     );
 }
 
@@ -76,7 +91,8 @@ fn gravity_from_potential_matches_the_paper_c() {
     // P = (m1 lc1 + m2 l1) g sin q1 + m2 lc2 g sin(q1 + q2): dP/dq = C of NOTES §6
     let mut pool = ExprPool::new();
     let m = planar2(&mut pool).unwrap();
-    let [m1, m2, l1, _l2, lc1, lc2, g] = ["m1", "m2", "l1", "l2", "lc1", "lc2", "g"].map(|n| pool.param_named(n));
+    let [m1, m2, l1, _l2, lc1, lc2, g] =
+        ["m1", "m2", "l1", "l2", "lc1", "lc2", "g"].map(|n| pool.param_named(n));
     let q1 = pool.q(0);
     let q2 = pool.q(1);
     let s1 = pool.sin(q1);
@@ -107,11 +123,15 @@ fn planar3_lagrangian_passes_all_checks() {
     let o = CheckOptions::default();
     assert_eq!(
         check_symmetric(&mut pool, &m.a, &sb, &o).unwrap(),
-        SymmetryCheck::Symmetric { evidence: Evidence::Symbolic }
+        SymmetryCheck::Symmetric {
+            evidence: Evidence::Symbolic
+        }
     );
     assert_eq!(
         check_skew_symmetry(&mut pool, &m.a, &m.b, &sb, &o).unwrap(),
-        SkewCheck::Holds { evidence: Evidence::Symbolic }
+        SkewCheck::Holds {
+            evidence: Evidence::Symbolic
+        }
     );
     // the Lagrangian inertia no longer depends on q1 (canonical form)
     for &e in m.a.entries() {
@@ -120,7 +140,11 @@ fn planar3_lagrangian_passes_all_checks() {
     // PD over a box small enough to enumerate: masses uncertain, lengths fixed
     let mut ub = UncertaintyBox::default();
     for (k, iv) in params.iter().enumerate() {
-        ub.params.push(if k < 3 { ParamRange::Uncertain(*iv) } else { ParamRange::Certain(iv.mid()) });
+        ub.params.push(if k < 3 {
+            ParamRange::Uncertain(*iv)
+        } else {
+            ParamRange::Certain(iv.mid())
+        });
     }
     // Without joint limits cos(q2), cos(q3), cos(q2 + q3) are independent atoms in
     // [-1, 1]; the vertex (-1, -1, -1) is not a real configuration (q2 = q3 = pi
@@ -145,7 +169,12 @@ fn planar3_lagrangian_passes_all_checks() {
     for (n, v) in ["m1", "m2", "l1", "l2", "lc1", "lc2", "g"].iter().zip(vals) {
         p[idx(n)] = v;
     }
-    let env = Env { params: &p, q: &[0.7, -1.3], dq: &[0.4, -2.0], t: 0.0 };
+    let env = Env {
+        params: &p,
+        q: &[0.7, -1.3],
+        dq: &[0.4, -2.0],
+        t: 0.0,
+    };
     let d = lag.a.eval(&pool2, &env).unwrap() - paper.a.eval(&pool2, &env).unwrap();
     assert!(d.norm() < 1e-12, "{d}");
     let db = lag.b.eval(&pool2, &env).unwrap() - paper.b.eval(&pool2, &env).unwrap();
@@ -177,7 +206,10 @@ fn asymmetric_inertia_is_reported_with_the_entry() {
     a.set(1, 0, bad).unwrap();
     let sb = SampleBox::with_params(paper_box(), 2);
     let r = check_symmetric(&mut pool, &a, &sb, &CheckOptions::default()).unwrap();
-    assert!(matches!(r, SymmetryCheck::Asymmetric { row: 0, col: 1, .. }));
+    assert!(matches!(
+        r,
+        SymmetryCheck::Asymmetric { row: 0, col: 1, .. }
+    ));
     insta::assert_json_snapshot!("asymmetric_inertia", r);
 }
 
@@ -191,7 +223,10 @@ fn wrong_coriolis_sign_is_reported_with_the_entry() {
     b.set(1, 0, flipped).unwrap();
     let sb = SampleBox::with_params(paper_box(), 2);
     let r = check_skew_symmetry(&mut pool, &m.a, &b, &sb, &CheckOptions::default()).unwrap();
-    assert!(matches!(r, SkewCheck::Fails { row: 0, col: 1, .. }), "{r:?}");
+    assert!(
+        matches!(r, SkewCheck::Fails { row: 0, col: 1, .. }),
+        "{r:?}"
+    );
     insta::assert_json_snapshot!("wrong_coriolis_sign", r);
 }
 
@@ -214,7 +249,14 @@ fn skew_check_falls_back_to_sampling_outside_the_canonical_form() {
     let sb = SampleBox::with_params(vec![Interval::new(1.0, 2.0)], 1);
     let r = check_skew_symmetry(&mut pool, &a, &b, &sb, &CheckOptions::default()).unwrap();
     match r {
-        SkewCheck::Holds { evidence: Evidence::Numeric { unproved, points, max_rel_residual } } => {
+        SkewCheck::Holds {
+            evidence:
+                Evidence::Numeric {
+                    unproved,
+                    points,
+                    max_rel_residual,
+                },
+        } => {
             assert_eq!(unproved, vec![(0, 0)]);
             assert_eq!(points, 2000);
             assert!(max_rel_residual <= 1e-9);
@@ -234,16 +276,28 @@ fn inertia_not_pd_on_part_of_the_box_gives_a_concrete_counterexample() {
     let off = pool.mul(m1, c2);
     let a = SymMatrix::from_rows(vec![vec![m1, off], vec![off, p]]).unwrap();
     let ub = UncertaintyBox {
-        params: vec![ParamRange::Certain(1.0), ParamRange::Uncertain(Interval::new(0.5, 2.0))],
+        params: vec![
+            ParamRange::Certain(1.0),
+            ParamRange::Uncertain(Interval::new(0.5, 2.0)),
+        ],
         joint_limits: vec![None, None],
     };
     let r = check_positive_definite(&pool, &a, &ub, &PdOptions::default()).unwrap();
-    let PdCheck::NotPositiveDefinite { point, min_eigenvalue } = &r else {
+    let PdCheck::NotPositiveDefinite {
+        point,
+        min_eigenvalue,
+    } = &r
+    else {
         panic!("expected a counterexample, found {r:?}");
     };
     assert!(*min_eigenvalue <= 0.0);
     // the counterexample is real: evaluate A there
-    let env = Env { params: &point.params, q: &point.q, dq: &[], t: 0.0 };
+    let env = Env {
+        params: &point.params,
+        q: &point.q,
+        dq: &[],
+        t: 0.0,
+    };
     let m = a.eval(&pool, &env).unwrap();
     assert!(m.determinant() <= 0.0);
     insta::assert_json_snapshot!("inertia_not_pd", r);
@@ -278,14 +332,22 @@ fn tape_of_planar2_matches_tree_and_folds_bound_parameters() {
     outs.extend(m.b.entries());
     outs.extend(&m.c);
     let vals = [11.0, 11.0, 0.45, 0.45, 0.3, 0.3, 9.8];
-    let bound: Vec<_> = outs.iter().map(|&e| pool.bind_params(e, &vals.map(Some))).collect();
+    let bound: Vec<_> = outs
+        .iter()
+        .map(|&e| pool.bind_params(e, &vals.map(Some)))
+        .collect();
     let inputs = [Var::Q(0), Var::Q(1), Var::Dq(0), Var::Dq(1)];
     let tape = Tape::compile(&pool, &bound, &inputs).unwrap();
     let mut scratch = tape.scratch();
     let mut y = vec![0.0; bound.len()];
     let x = [0.3, -0.8, 1.5, -0.2];
     tape.eval(&x, &mut scratch, &mut y).unwrap();
-    let env = Env { params: &vals, q: &x[0..2], dq: &x[2..4], t: 0.0 };
+    let env = Env {
+        params: &vals,
+        q: &x[0..2],
+        dq: &x[2..4],
+        t: 0.0,
+    };
     for (k, &o) in outs.iter().enumerate() {
         let v = pool.eval(o, &env).unwrap();
         assert!((v - y[k]).abs() <= 1e-12 * (1.0 + v.abs()));

@@ -137,7 +137,13 @@ fn point() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, Vec<f64>)> {
     )
 }
 
-const INPUTS: [Var; 5] = [Var::Param(0), Var::Param(1), Var::Q(0), Var::Q(1), Var::Dq(0)];
+const INPUTS: [Var; 5] = [
+    Var::Param(0),
+    Var::Param(1),
+    Var::Q(0),
+    Var::Q(1),
+    Var::Dq(0),
+];
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(96))]

@@ -8,7 +8,10 @@ use crate::symbolic::SymbolicError;
 pub enum PolytopeError {
     /// The inertia matrix is not square.
     #[error("inertia not square: expected an n x n matrix, found {rows}x{cols}")]
-    #[diagnostic(code(sync::polytope::not_square), help("give one inertia row per joint"))]
+    #[diagnostic(
+        code(sync::polytope::not_square),
+        help("give one inertia row per joint")
+    )]
     NotSquare {
         /// Rows.
         rows: usize,
@@ -36,7 +39,9 @@ pub enum PolytopeError {
         var: String,
     },
     /// A joint angle appears outside sin/cos with no joint limit.
-    #[error("joint angle q{joint} appears polynomially: expected a joint limit for it, found none")]
+    #[error(
+        "joint angle q{joint} appears polynomially: expected a joint limit for it, found none"
+    )]
     #[diagnostic(
         code(sync::polytope::unbounded_angle),
         help("declare a joint limit for the joint, or use the angle only inside sin/cos")

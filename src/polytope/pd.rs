@@ -134,7 +134,7 @@ pub fn check_positive_definite(
         tape.eval(&x, &mut scratch, &mut out)?;
         let m = DMatrix::from_row_slice(n, n, &out);
         let lam = min_eigenvalue(&m).unwrap_or(f64::NEG_INFINITY);
-        if !(lam > 0.0) {
+        if lam.is_nan() || lam <= 0.0 {
             return Ok(PdCheck::NotPositiveDefinite {
                 point: RealPoint {
                     params: x[..np].to_vec(),
@@ -147,7 +147,7 @@ pub fn check_positive_definite(
     let mut min_v = f64::INFINITY;
     for (k, v) in poly.vertices.iter().enumerate() {
         let lam = min_eigenvalue(&v.matrix).unwrap_or(f64::NEG_INFINITY);
-        if !(lam > 0.0) {
+        if lam.is_nan() || lam <= 0.0 {
             return Ok(PdCheck::Inconclusive {
                 vertex: k,
                 atom_values: poly

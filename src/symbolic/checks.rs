@@ -205,7 +205,7 @@ fn numeric_search(
             } else {
                 f64::INFINITY
             };
-            let bad = !(residual.abs() <= opts.rel_tol * scale);
+            let bad = residual.is_nan() || residual.abs() > opts.rel_tol * scale;
             if bad {
                 let better = worst[ei].as_ref().map(|(r, _)| rel > *r).unwrap_or(true);
                 if better {

@@ -17,7 +17,9 @@ pub enum SymbolicError {
         var: Var,
     },
     /// Interval evaluation hit a division by an interval containing zero.
-    #[error("interval division by zero: expected a divisor interval excluding 0, found [{lo}, {hi}]")]
+    #[error(
+        "interval division by zero: expected a divisor interval excluding 0, found [{lo}, {hi}]"
+    )]
     #[diagnostic(
         code(sync::symbolic::interval_division_by_zero),
         help("tighten the parameter or joint ranges so that the divisor cannot vanish")
@@ -29,7 +31,9 @@ pub enum SymbolicError {
         hi: f64,
     },
     /// Interval evaluation of sqrt/ln/real power outside the domain.
-    #[error("interval outside the domain of {function}: expected values {domain}, found [{lo}, {hi}]")]
+    #[error(
+        "interval outside the domain of {function}: expected values {domain}, found [{lo}, {hi}]"
+    )]
     #[diagnostic(
         code(sync::symbolic::interval_domain),
         help("tighten the parameter or joint ranges so that the argument stays in the domain")
@@ -48,7 +52,9 @@ pub enum SymbolicError {
     #[error("unbounded interval: expected a finite range, found [{lo}, {hi}]")]
     #[diagnostic(
         code(sync::symbolic::unbounded),
-        help("declare finite ranges (joint limits, parameter intervals) for every quantity involved")
+        help(
+            "declare finite ranges (joint limits, parameter intervals) for every quantity involved"
+        )
     )]
     Unbounded {
         /// Lower end.

@@ -587,10 +587,7 @@ impl ExprPool {
     pub fn children(&self, id: ExprId) -> Vec<ExprId> {
         match self.node(id) {
             Node::Const(_) | Node::Param(_) | Node::Q(_) | Node::Dq(_) | Node::Time => vec![],
-            Node::Add(a, b)
-            | Node::Mul(a, b)
-            | Node::Div(a, b)
-            | Node::Powf(a, b) => vec![a, b],
+            Node::Add(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Powf(a, b) => vec![a, b],
             Node::Powi(a, _)
             | Node::Sin(a)
             | Node::Cos(a)
@@ -706,10 +703,8 @@ impl ExprPool {
     /// Bind parameters to constant values (`values[i]` is `Some(v)` to fold
     /// parameter `i`); the result simplifies with the constants folded.
     pub fn bind_params(&mut self, e: ExprId, values: &[Option<f64>]) -> ExprId {
-        let consts: Vec<Option<ExprId>> = values
-            .iter()
-            .map(|v| v.map(|c| self.constant(c)))
-            .collect();
+        let consts: Vec<Option<ExprId>> =
+            values.iter().map(|v| v.map(|c| self.constant(c))).collect();
         self.substitute(e, &|v| match v {
             Var::Param(i) => consts.get(i as usize).copied().flatten(),
             _ => None,

@@ -71,12 +71,12 @@ impl Interval {
     }
 
     /// Interval sum.
-    pub fn add(self, o: Interval) -> Interval {
+    pub fn plus(self, o: Interval) -> Interval {
         Interval::new(self.lo + o.lo, self.hi + o.hi)
     }
 
     /// Interval product (0 * inf is taken as 0, the limit of the product set).
-    pub fn mul(self, o: Interval) -> Interval {
+    pub fn times(self, o: Interval) -> Interval {
         let m = |a: f64, b: f64| if a == 0.0 || b == 0.0 { 0.0 } else { a * b };
         Interval::hull4(
             m(self.lo, o.lo),
@@ -87,12 +87,12 @@ impl Interval {
     }
 
     /// Interval quotient; an error when the divisor contains 0.
-    pub fn div(self, o: Interval) -> Result<Interval, SymbolicError> {
+    pub fn checked_div(self, o: Interval) -> Result<Interval, SymbolicError> {
         if o.contains(0.0) {
             return Err(SymbolicError::IntervalDivisionByZero { lo: o.lo, hi: o.hi });
         }
         let inv = Interval::new(1.0 / o.hi, 1.0 / o.lo);
-        Ok(self.mul(inv))
+        Ok(self.times(inv))
     }
 
     /// Integer power (even powers are non-negative and tight).
@@ -102,7 +102,7 @@ impl Interval {
         }
         if n < 0 {
             let p = self.powi(n.checked_neg().unwrap_or(i32::MAX))?;
-            return Interval::point(1.0).div(p);
+            return Interval::point(1.0).checked_div(p);
         }
         let (a, b) = (self.lo.powi(n), self.hi.powi(n));
         if n % 2 == 1 {
@@ -238,15 +238,15 @@ impl ExprPool {
                 Node::Q(i) => env.get(Var::Q(i))?,
                 Node::Dq(i) => env.get(Var::Dq(i))?,
                 Node::Time => env.t,
-                Node::Add(a, b) => g(a).add(g(b)),
+                Node::Add(a, b) => g(a).plus(g(b)),
                 Node::Mul(a, b) => {
                     if a == b {
                         g(a).powi(2)?
                     } else {
-                        g(a).mul(g(b))
+                        g(a).times(g(b))
                     }
                 }
-                Node::Div(a, b) => g(a).div(g(b))?,
+                Node::Div(a, b) => g(a).checked_div(g(b))?,
                 Node::Powi(a, n) => g(a).powi(n)?,
                 Node::Powf(a, b) => {
                     let base = g(a);
@@ -258,7 +258,7 @@ impl ExprPool {
                             hi: base.hi,
                         });
                     }
-                    base.ln()?.mul(g(b)).exp()
+                    base.ln()?.times(g(b)).exp()
                 }
                 Node::Sin(a) => g(a).sin(),
                 Node::Cos(a) => g(a).cos(),

@@ -104,9 +104,15 @@ pub fn planar2(pool: &mut ExprPool) -> Result<RobotModel, SymbolicError> {
 /// pruning) so that `sin^2 + cos^2` cancellations show.
 /// Parameters registered by name: `m1..mn l1..ln lc1..lcn g`.
 pub fn planar_rod_arm(pool: &mut ExprPool, n: usize) -> Result<RobotModel, SymbolicError> {
-    let m: Vec<ExprId> = (1..=n).map(|k| pool.param_named(&format!("m{k}"))).collect();
-    let l: Vec<ExprId> = (1..=n).map(|k| pool.param_named(&format!("l{k}"))).collect();
-    let lc: Vec<ExprId> = (1..=n).map(|k| pool.param_named(&format!("lc{k}"))).collect();
+    let m: Vec<ExprId> = (1..=n)
+        .map(|k| pool.param_named(&format!("m{k}")))
+        .collect();
+    let l: Vec<ExprId> = (1..=n)
+        .map(|k| pool.param_named(&format!("l{k}")))
+        .collect();
+    let lc: Vec<ExprId> = (1..=n)
+        .map(|k| pool.param_named(&format!("lc{k}")))
+        .collect();
     let g = pool.param_named("g");
     // absolute link angles theta_k = q1 + ... + qk and their rates
     let mut theta = Vec::with_capacity(n);

@@ -61,8 +61,8 @@ impl Freq {
 
     fn combine(&self, o: &Freq, sign: i16) -> Option<Freq> {
         let mut r = [0i8; MAX_TRIG_JOINTS];
-        for k in 0..MAX_TRIG_JOINTS {
-            r[k] = i8::try_from(self.0[k] as i16 + sign * o.0[k] as i16).ok()?;
+        for ((x, &a), &b) in r.iter_mut().zip(&self.0).zip(&o.0) {
+            *x = i8::try_from(a as i16 + sign * b as i16).ok()?;
         }
         Some(Freq(r))
     }
@@ -157,8 +157,11 @@ impl Sym {
     }
 }
 
+/// A single Fourier mode with a coefficient (`None`: the constant 1).
+type Mode = (f64, Option<Sym>);
+
 /// `cos(f)` as `(coef, Option<sym>)`: 1 for `f = 0`.
-fn make_cos(f: Freq) -> (f64, Option<Sym>) {
+fn make_cos(f: Freq) -> Mode {
     if f.is_zero() {
         return (1.0, None);
     }
@@ -167,7 +170,7 @@ fn make_cos(f: Freq) -> (f64, Option<Sym>) {
 }
 
 /// `sin(f)` as `(coef, Option<sym>)`: 0 for `f = 0`.
-fn make_sin(f: Freq) -> (f64, Option<Sym>) {
+fn make_sin(f: Freq) -> Mode {
     if f.is_zero() {
         return (0.0, None);
     }
@@ -177,7 +180,7 @@ fn make_sin(f: Freq) -> (f64, Option<Sym>) {
 
 /// Product of two trigonometric factors as a sum of single modes; `None` if
 /// a frequency overflows.
-fn trig_product(a: Trig, b: Trig) -> Option<[(f64, (f64, Option<Sym>)); 2]> {
+fn trig_product(a: Trig, b: Trig) -> Option<[(f64, Mode); 2]> {
     Some(match (a, b) {
         (Trig::Cos(x), Trig::Cos(y)) => [
             (0.5, make_cos(x.combine(&y, -1)?)),
@@ -294,10 +297,7 @@ impl Poly {
     pub fn as_const(&self) -> Option<f64> {
         match self.terms.len() {
             0 => Some(0.0),
-            1 => self
-                .terms
-                .get(&Monomial::default())
-                .copied(),
+            1 => self.terms.get(&Monomial::default()).copied(),
             _ => None,
         }
     }
@@ -360,7 +360,11 @@ impl Poly {
             return Poly::constant(0.0);
         }
         Poly {
-            terms: self.terms.iter().map(|(m, &c)| (m.clone(), c * k)).collect(),
+            terms: self
+                .terms
+                .iter()
+                .map(|(m, &c)| (m.clone(), c * k))
+                .collect(),
             scale: self.scale * k.abs(),
         }
     }

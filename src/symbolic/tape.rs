@@ -88,7 +88,13 @@ impl Tape {
         let mut fma: HashMap<ExprId, (ExprId, ExprId, ExprId)> = HashMap::new();
         for &e in &order {
             if let Node::Add(a, b) = pool.node(e) {
-                let pick = if fusable(a) { Some((a, b)) } else if fusable(b) { Some((b, a)) } else { None };
+                let pick = if fusable(a) {
+                    Some((a, b))
+                } else if fusable(b) {
+                    Some((b, a))
+                } else {
+                    None
+                };
                 if let Some((m, other)) = pick {
                     if let Node::Mul(x, y) = pool.node(m) {
                         fused.insert(m);
