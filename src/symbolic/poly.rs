@@ -21,6 +21,9 @@ use serde::Serialize;
 use super::error::SymbolicError;
 use super::expr::{ExprId, ExprPool, Node};
 
+/// Integer powers above this stay opaque in the expansion (no runaway loops).
+pub const MAX_EXPAND_POWER: i32 = 64;
+
 /// Largest number of joints a Fourier frequency vector can address.
 pub const MAX_TRIG_JOINTS: usize = 12;
 
@@ -483,7 +486,7 @@ impl ExprPool {
                 Some(c) if c != 0.0 => g(a).scaled(1.0 / c),
                 _ => opaque(),
             },
-            Node::Powi(a, n) if n > 0 => {
+            Node::Powi(a, n) if n > 0 && n <= MAX_EXPAND_POWER => {
                 let base = g(a);
                 let mut acc = Poly::constant(1.0);
                 for _ in 0..n {
