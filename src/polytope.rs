@@ -71,6 +71,25 @@ pub struct UncertaintyBox {
 }
 
 impl UncertaintyBox {
+    /// The matching [`crate::symbolic::SampleBox`] for the numeric checks:
+    /// parameter ranges as given, angles within their limits or `[-pi, pi]`,
+    /// velocities in `[-dq_max, dq_max]`.
+    pub fn sample_box(&self, dq_max: f64) -> crate::symbolic::SampleBox {
+        let pi = std::f64::consts::PI;
+        crate::symbolic::SampleBox {
+            params: self.params.iter().map(|p| p.interval()).collect(),
+            q: self
+                .joint_limits
+                .iter()
+                .map(|l| {
+                    l.filter(|x| x.is_bounded())
+                        .unwrap_or(Interval::new(-pi, pi))
+                })
+                .collect(),
+            dq: vec![Interval::new(-dq_max, dq_max); self.joint_limits.len()],
+        }
+    }
+
     /// Interval environment for the box (free joints get the whole line).
     pub fn interval_env(&self) -> IntervalEnv {
         IntervalEnv {

@@ -256,7 +256,11 @@ pub fn check_symmetric(
         for j in i + 1..n {
             let (u, l) = (a.get(i, j), a.get(j, i));
             let (Some(u), Some(l)) = (u, l) else { continue };
-            if !pool.poly_equal(u, l, opts.symbolic_rel_tol)? {
+            // an expansion that grows too large is "not proved": sample instead
+            if !pool
+                .poly_equal(u, l, opts.symbolic_rel_tol)
+                .unwrap_or(false)
+            {
                 unproved.push((i, j));
                 let nl = pool.neg(l);
                 terms.push(vec![u, nl]);
@@ -322,7 +326,10 @@ pub fn check_skew_symmetry(
             let s = pool.add(adij, adji);
             let lhs = pool.mul(half, s);
             let rhs = pool.add(bij, bji);
-            if !pool.poly_equal(lhs, rhs, opts.symbolic_rel_tol)? {
+            if !pool
+                .poly_equal(lhs, rhs, opts.symbolic_rel_tol)
+                .unwrap_or(false)
+            {
                 unproved.push((i, j));
                 let h1 = pool.mul(half, adij);
                 let h2 = pool.mul(half, adji);
