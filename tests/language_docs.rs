@@ -1,0 +1,203 @@
+//! The examples of `docs/language.md` are tests: every fenced block tagged
+//! `sync` is run through the front end.
+//!
+//! Info strings (comma-separated after `sync`):
+//! - `sync`: a complete file; it must check with no errors and no warnings.
+//! - `sync,fragment`: a piece of a file; it must parse.
+//! - `sync,error` or `sync,error=<code>`: it must fail to check, with at
+//!   least one error (of diagnostic code `<code>` when given).
+//! - `sync,warning=<code>`: it must check, with a warning of that code.
+//! - `sync,file=<path>`: a model library; it must check, and is then
+//!   importable by later blocks as `use "./<path>"`.
+//!
+//! Every block is checked as the root file `example.sync`, so relative
+//! imports resolve next to it.
+
+use miette::Diagnostic;
+use syncc::check::{check_text, FrontendError};
+use syncc::source::MemoryFiles;
+use syncc::span::SourceId;
+
+const DOC: &str = include_str!("../docs/language.md");
+
+/// One fenced `sync` block.
+#[derive(Debug)]
+struct Block {
+    /// 1-based line of the opening fence.
+    line: usize,
+    /// The info string after `sync` (e.g. `,error=sync::check::duplicate`).
+    tags: Vec<String>,
+    /// The block's text.
+    text: String,
+}
+
+impl Block {
+    fn tag(&self, name: &str) -> Option<Option<&str>> {
+        self.tags.iter().find_map(|t| match t.split_once('=') {
+            Some((k, v)) if k == name => Some(Some(v)),
+            None if t == name => Some(None),
+            _ => None,
+        })
+    }
+}
+
+/// Every ```sync block of `doc`, in order.
+fn blocks(doc: &str) -> Vec<Block> {
+    let mut out = Vec::new();
+    let mut open: Option<Block> = None;
+    for (i, line) in doc.lines().enumerate() {
+        let trimmed = line.trim_start();
+        match open.take() {
+            Some(mut block) => {
+                if trimmed.starts_with("```") {
+                    out.push(block);
+                } else {
+                    block.text.push_str(line);
+                    block.text.push('\n');
+                    open = Some(block);
+                }
+            }
+            None => {
+                if let Some(info) = trimmed.strip_prefix("```sync") {
+                    assert!(
+                        info.is_empty() || info.starts_with(','),
+                        "line {}: unknown fence info `sync{info}`",
+                        i + 1
+                    );
+                    let tags = info.split(',').filter(|t| !t.is_empty()).map(str::to_owned).collect();
+                    open = Some(Block {
+                        line: i + 1,
+                        tags,
+                        text: String::new(),
+                    });
+                }
+            }
+        }
+    }
+    assert!(open.is_none(), "unclosed ```sync block at the end of the document");
+    out
+}
+
+fn code_of(problem: &FrontendError) -> String {
+    problem.code().map(|c| c.to_string()).unwrap_or_default()
+}
+
+fn describe(problems: &[FrontendError]) -> String {
+    problems
+        .iter()
+        .map(|p| format!("  {} {}: {p}", if p.is_warning() { "warning" } else { "error" }, code_of(p)))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn every_sync_example_behaves_as_tagged() {
+    let blocks = blocks(DOC);
+    assert!(blocks.len() >= 40, "expected many examples, found {}", blocks.len());
+    let mut files = MemoryFiles::default();
+    let mut failures = Vec::new();
+    for block in &blocks {
+        for tag in &block.tags {
+            let key = tag.split('=').next().unwrap_or_default();
+            assert!(
+                matches!(key, "fragment" | "error" | "warning" | "file"),
+                "line {}: unknown tag `{tag}`",
+                block.line
+            );
+        }
+        let here = format!("docs/language.md:{}", block.line);
+        if block.tag("fragment").is_some() {
+            if let Err(e) = syncc::syntax::parse(SourceId(0), &block.text) {
+                failures.push(format!("{here}: fragment does not parse: {e}\n{}", block.text));
+            }
+            continue;
+        }
+        let name = match block.tag("file") {
+            Some(Some(path)) => path.to_owned(),
+            _ => "example.sync".to_owned(),
+        };
+        let (_, result) = check_text(&name, &block.text, &files);
+        match (block.tag("error"), block.tag("warning"), result) {
+            (Some(code), _, Err(problems)) => {
+                let errors: Vec<&FrontendError> = problems.iter().filter(|p| !p.is_warning()).collect();
+                if errors.is_empty() {
+                    failures.push(format!("{here}: expected an error, found only warnings\n{}", describe(&problems)));
+                } else if let Some(code) = code {
+                    if !errors.iter().any(|p| code_of(p) == code) {
+                        failures.push(format!("{here}: expected error {code}, found\n{}", describe(&problems)));
+                    }
+                }
+            }
+            (Some(_), _, Ok(_)) => failures.push(format!("{here}: expected an error, but it checks\n{}", block.text)),
+            (None, Some(code), Ok(checked)) => {
+                let code = code.unwrap_or_default();
+                if !checked.warnings.iter().any(|w| code_of(w) == code) {
+                    failures.push(format!("{here}: expected warning {code}, found\n{}", describe(&checked.warnings)));
+                }
+            }
+            (None, None, Ok(checked)) => {
+                if !checked.warnings.is_empty() {
+                    failures.push(format!("{here}: unexpected warnings\n{}", describe(&checked.warnings)));
+                }
+                if block.tag("file").is_some() {
+                    if checked.scenario.is_some() {
+                        failures.push(format!("{here}: a `file=` block must be a model library"));
+                    }
+                    files.0.push((name, block.text.clone()));
+                }
+            }
+            (None, _, Err(problems)) => {
+                failures.push(format!("{here}: does not check\n{}\n{}", describe(&problems), block.text));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{} example(s) misbehave:\n\n{}", failures.len(), failures.join("\n\n"));
+}
+
+/// Every diagnostic code the front end can emit is documented.
+#[test]
+fn every_diagnostic_code_is_documented() {
+    let sources = [
+        include_str!("../src/check/error.rs"),
+        include_str!("../src/syntax/error.rs"),
+    ];
+    let mut codes = Vec::new();
+    for source in sources {
+        let mut rest = source;
+        while let Some(at) = rest.find("code(sync::") {
+            let tail = &rest[at + "code(".len()..];
+            let end = tail.find(')').unwrap_or(tail.len());
+            codes.push(tail[..end].to_owned());
+            rest = &tail[end..];
+        }
+    }
+    assert!(codes.len() >= 50, "expected the front end's codes, found {}", codes.len());
+    let missing: Vec<&String> = codes.iter().filter(|c| !DOC.contains(&format!("`{c}`"))).collect();
+    assert!(missing.is_empty(), "codes missing from docs/language.md: {missing:?}");
+}
+
+/// Every setting and word the checker accepts is documented.
+#[test]
+fn every_setting_and_word_is_documented() {
+    let words = [
+        "gamma", "K", "beta", "H1", "H2", "J", "margin", "objective", "Ks", "H", "feasible", "min_gamma",
+        "max_sync_gain", "duration", "step", "method", "rtol", "atol", "pairs", "rk4", "dopri5", "neighbours",
+        "all", "complete", "ring", "path", "star", "sin", "cos", "tan", "sqrt", "exp", "abs", "diag", "noise",
+        "sigma", "hold", "seed", "x0", "dx0", "fleet",
+    ];
+    let missing: Vec<&&str> = words.iter().filter(|w| !DOC.contains(&format!("`{w}`"))).collect();
+    assert!(missing.is_empty(), "words missing from docs/language.md: {missing:?}");
+}
+
+/// The fence parser itself: tags, lines and text.
+#[test]
+fn fences_are_read_with_their_tags() {
+    let doc = "intro\n```sync,error=sync::check::duplicate\na\n```\n```rust\nx\n```\n```sync\nb\nc\n```\n";
+    let found = blocks(doc);
+    assert_eq!(found.len(), 2);
+    assert_eq!(found[0].line, 2);
+    assert_eq!(found[0].tag("error"), Some(Some("sync::check::duplicate")));
+    assert_eq!(found[0].text, "a\n");
+    assert_eq!(found[1].tag("error"), None);
+    assert_eq!(found[1].text, "b\nc\n");
+}
