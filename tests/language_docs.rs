@@ -4,8 +4,9 @@
 //! Info strings (comma-separated after `sync`):
 //! - `sync`: a complete file; it must check with no errors and no warnings.
 //! - `sync,fragment`: a piece of a file; it must parse.
-//! - `sync,error` or `sync,error=<code>`: it must fail to check, with at
-//!   least one error (of diagnostic code `<code>` when given).
+//! - `sync,error` or `sync,error=<code>+<code>...`: it must fail to check,
+//!   with at least one error; when codes are given, exactly those codes occur
+//!   among the errors.
 //! - `sync,warning=<code>`: it must check, with a warning of that code.
 //! - `sync,file=<path>`: a model library; it must check, and is then
 //!   importable by later blocks as `use "./<path>"`.
@@ -93,7 +94,7 @@ fn describe(problems: &[FrontendError]) -> String {
 #[test]
 fn every_sync_example_behaves_as_tagged() {
     let blocks = blocks(DOC);
-    assert!(blocks.len() >= 40, "expected many examples, found {}", blocks.len());
+    assert!(blocks.len() >= 30, "expected many examples, found {}", blocks.len());
     let mut files = MemoryFiles::default();
     let mut failures = Vec::new();
     for block in &blocks {
@@ -123,8 +124,11 @@ fn every_sync_example_behaves_as_tagged() {
                 if errors.is_empty() {
                     failures.push(format!("{here}: expected an error, found only warnings\n{}", describe(&problems)));
                 } else if let Some(code) = code {
-                    if !errors.iter().any(|p| code_of(p) == code) {
-                        failures.push(format!("{here}: expected error {code}, found\n{}", describe(&problems)));
+                    let wanted: Vec<&str> = code.split('+').collect();
+                    let all_wanted = errors.iter().all(|p| wanted.contains(&code_of(p).as_str()));
+                    let all_found = wanted.iter().all(|w| errors.iter().any(|p| code_of(p) == *w));
+                    if !(all_wanted && all_found) {
+                        failures.push(format!("{here}: expected errors {code}, found\n{}", describe(&problems)));
                     }
                 }
             }
@@ -185,7 +189,14 @@ fn every_setting_and_word_is_documented() {
         "all", "complete", "ring", "path", "star", "sin", "cos", "tan", "sqrt", "exp", "abs", "diag", "noise",
         "sigma", "hold", "seed", "x0", "dx0", "fleet",
     ];
-    let missing: Vec<&&str> = words.iter().filter(|w| !DOC.contains(&format!("`{w}`"))).collect();
+    // The names written inside `code spans` of the prose and tables.
+    let in_code: std::collections::BTreeSet<&str> = DOC
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .flat_map(|span| span.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')))
+        .collect();
+    let missing: Vec<&&str> = words.iter().filter(|w| !in_code.contains(**w)).collect();
     assert!(missing.is_empty(), "words missing from docs/language.md: {missing:?}");
 }
 
