@@ -65,7 +65,11 @@ fn blocks(doc: &str) -> Vec<Block> {
                         "line {}: unknown fence info `sync{info}`",
                         i + 1
                     );
-                    let tags = info.split(',').filter(|t| !t.is_empty()).map(str::to_owned).collect();
+                    let tags = info
+                        .split(',')
+                        .filter(|t| !t.is_empty())
+                        .map(str::to_owned)
+                        .collect();
                     open = Some(Block {
                         line: i + 1,
                         tags,
@@ -75,7 +79,10 @@ fn blocks(doc: &str) -> Vec<Block> {
             }
         }
     }
-    assert!(open.is_none(), "unclosed ```sync block at the end of the document");
+    assert!(
+        open.is_none(),
+        "unclosed ```sync block at the end of the document"
+    );
     out
 }
 
@@ -86,7 +93,13 @@ fn code_of(problem: &FrontendError) -> String {
 fn describe(problems: &[FrontendError]) -> String {
     problems
         .iter()
-        .map(|p| format!("  {} {}: {p}", if p.is_warning() { "warning" } else { "error" }, code_of(p)))
+        .map(|p| {
+            format!(
+                "  {} {}: {p}",
+                if p.is_warning() { "warning" } else { "error" },
+                code_of(p)
+            )
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }
@@ -94,7 +107,11 @@ fn describe(problems: &[FrontendError]) -> String {
 #[test]
 fn every_sync_example_behaves_as_tagged() {
     let blocks = blocks(DOC);
-    assert!(blocks.len() >= 30, "expected many examples, found {}", blocks.len());
+    assert!(
+        blocks.len() >= 30,
+        "expected many examples, found {}",
+        blocks.len()
+    );
     let mut files = MemoryFiles::default();
     let mut failures = Vec::new();
     for block in &blocks {
@@ -109,7 +126,10 @@ fn every_sync_example_behaves_as_tagged() {
         let here = format!("docs/language.md:{}", block.line);
         if block.tag("fragment").is_some() {
             if let Err(e) = syncc::syntax::parse(SourceId(0), &block.text) {
-                failures.push(format!("{here}: fragment does not parse: {e}\n{}", block.text));
+                failures.push(format!(
+                    "{here}: fragment does not parse: {e}\n{}",
+                    block.text
+                ));
             }
             continue;
         }
@@ -120,28 +140,46 @@ fn every_sync_example_behaves_as_tagged() {
         let (_, result) = check_text(&name, &block.text, &files);
         match (block.tag("error"), block.tag("warning"), result) {
             (Some(code), _, Err(problems)) => {
-                let errors: Vec<&FrontendError> = problems.iter().filter(|p| !p.is_warning()).collect();
+                let errors: Vec<&FrontendError> =
+                    problems.iter().filter(|p| !p.is_warning()).collect();
                 if errors.is_empty() {
-                    failures.push(format!("{here}: expected an error, found only warnings\n{}", describe(&problems)));
+                    failures.push(format!(
+                        "{here}: expected an error, found only warnings\n{}",
+                        describe(&problems)
+                    ));
                 } else if let Some(code) = code {
                     let wanted: Vec<&str> = code.split('+').collect();
                     let all_wanted = errors.iter().all(|p| wanted.contains(&code_of(p).as_str()));
-                    let all_found = wanted.iter().all(|w| errors.iter().any(|p| code_of(p) == *w));
+                    let all_found = wanted
+                        .iter()
+                        .all(|w| errors.iter().any(|p| code_of(p) == *w));
                     if !(all_wanted && all_found) {
-                        failures.push(format!("{here}: expected errors {code}, found\n{}", describe(&problems)));
+                        failures.push(format!(
+                            "{here}: expected errors {code}, found\n{}",
+                            describe(&problems)
+                        ));
                     }
                 }
             }
-            (Some(_), _, Ok(_)) => failures.push(format!("{here}: expected an error, but it checks\n{}", block.text)),
+            (Some(_), _, Ok(_)) => failures.push(format!(
+                "{here}: expected an error, but it checks\n{}",
+                block.text
+            )),
             (None, Some(code), Ok(checked)) => {
                 let code = code.unwrap_or_default();
                 if !checked.warnings.iter().any(|w| code_of(w) == code) {
-                    failures.push(format!("{here}: expected warning {code}, found\n{}", describe(&checked.warnings)));
+                    failures.push(format!(
+                        "{here}: expected warning {code}, found\n{}",
+                        describe(&checked.warnings)
+                    ));
                 }
             }
             (None, None, Ok(checked)) => {
                 if !checked.warnings.is_empty() {
-                    failures.push(format!("{here}: unexpected warnings\n{}", describe(&checked.warnings)));
+                    failures.push(format!(
+                        "{here}: unexpected warnings\n{}",
+                        describe(&checked.warnings)
+                    ));
                 }
                 if block.tag("file").is_some() {
                     if checked.scenario.is_some() {
@@ -151,11 +189,20 @@ fn every_sync_example_behaves_as_tagged() {
                 }
             }
             (None, _, Err(problems)) => {
-                failures.push(format!("{here}: does not check\n{}\n{}", describe(&problems), block.text));
+                failures.push(format!(
+                    "{here}: does not check\n{}\n{}",
+                    describe(&problems),
+                    block.text
+                ));
             }
         }
     }
-    assert!(failures.is_empty(), "{} example(s) misbehave:\n\n{}", failures.len(), failures.join("\n\n"));
+    assert!(
+        failures.is_empty(),
+        "{} example(s) misbehave:\n\n{}",
+        failures.len(),
+        failures.join("\n\n")
+    );
 }
 
 /// Every diagnostic code the front end can emit is documented.
@@ -175,19 +222,66 @@ fn every_diagnostic_code_is_documented() {
             rest = &tail[end..];
         }
     }
-    assert!(codes.len() >= 50, "expected the front end's codes, found {}", codes.len());
-    let missing: Vec<&String> = codes.iter().filter(|c| !DOC.contains(&format!("`{c}`"))).collect();
-    assert!(missing.is_empty(), "codes missing from docs/language.md: {missing:?}");
+    assert!(
+        codes.len() >= 50,
+        "expected the front end's codes, found {}",
+        codes.len()
+    );
+    let missing: Vec<&String> = codes
+        .iter()
+        .filter(|c| !DOC.contains(&format!("`{c}`")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "codes missing from docs/language.md: {missing:?}"
+    );
 }
 
 /// Every setting and word the checker accepts is documented.
 #[test]
 fn every_setting_and_word_is_documented() {
     let words = [
-        "gamma", "K", "beta", "H1", "H2", "J", "margin", "objective", "Ks", "H", "feasible", "min_gamma",
-        "max_sync_gain", "duration", "step", "method", "rtol", "atol", "pairs", "rk4", "dopri5", "neighbours",
-        "all", "complete", "ring", "path", "star", "sin", "cos", "tan", "sqrt", "exp", "abs", "diag", "noise",
-        "sigma", "hold", "seed", "x0", "dx0", "fleet",
+        "gamma",
+        "K",
+        "beta",
+        "H1",
+        "H2",
+        "J",
+        "margin",
+        "objective",
+        "Ks",
+        "H",
+        "feasible",
+        "min_gamma",
+        "max_sync_gain",
+        "duration",
+        "step",
+        "method",
+        "rtol",
+        "atol",
+        "pairs",
+        "rk4",
+        "dopri5",
+        "neighbours",
+        "all",
+        "complete",
+        "ring",
+        "path",
+        "star",
+        "sin",
+        "cos",
+        "tan",
+        "sqrt",
+        "exp",
+        "abs",
+        "diag",
+        "noise",
+        "sigma",
+        "hold",
+        "seed",
+        "x0",
+        "dx0",
+        "fleet",
     ];
     // The names written inside `code spans` of the prose and tables.
     let in_code: std::collections::BTreeSet<&str> = DOC
@@ -197,7 +291,10 @@ fn every_setting_and_word_is_documented() {
         .flat_map(|span| span.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')))
         .collect();
     let missing: Vec<&&str> = words.iter().filter(|w| !in_code.contains(**w)).collect();
-    assert!(missing.is_empty(), "words missing from docs/language.md: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "words missing from docs/language.md: {missing:?}"
+    );
 }
 
 /// The fence parser itself: tags, lines and text.
