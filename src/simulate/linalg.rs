@@ -1,0 +1,107 @@
+//! Small allocation-free dense linear algebra for the hot loop: an in-place
+//! Cholesky factorisation and solve (the plant's inertia matrix is
+//! symmetric positive definite, eq. 1).
+
+use nalgebra::{DMatrix, DVector};
+
+/// Factorises the symmetric positive definite `a` in place (lower triangle
+/// receives `L` with `a = L L'`; only the lower triangle of `a` is read) and
+/// solves `a x = b`, overwriting `b` with `x`. Returns `false`, leaving the
+/// buffers in an unspecified state, if `a` is not (numerically) positive
+/// definite or contains non-finite entries.
+pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    let n = a.nrows();
+    for j in 0..n {
+        let mut s = a[(j, j)];
+        for k in 0..j {
+            s -= a[(j, k)] * a[(j, k)];
+        }
+        if !s.is_finite() || s <= 0.0 {
+            return false;
+        }
+        let d = s.sqrt();
+        a[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    // Forward substitution L y = b.
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[(i, k)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    // Back substitution L' x = y.
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= a[(k, i)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    true
+}
+
+/// `y = alpha * m * x + beta * y` for a square or rectangular column-major
+/// `m` (`beta = 0` ignores the old `y`), written out for the small matrices of
+/// manipulator models; allocation-free.
+#[inline]
+pub fn gemv(y: &mut DVector<f64>, alpha: f64, m: &DMatrix<f64>, x: &DVector<f64>, beta: f64) {
+    let rows = m.nrows();
+    let ys = y.as_mut_slice();
+    if beta == 0.0 {
+        ys.fill(0.0);
+    } else if beta != 1.0 {
+        ys.iter_mut().for_each(|v| *v *= beta);
+    }
+    for (col, &xj) in m.as_slice().chunks_exact(rows).zip(x.as_slice()) {
+        let s = alpha * xj;
+        for (yi, mij) in ys.iter_mut().zip(col) {
+            *yi += mij * s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_spd_system() {
+        let a0 = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let x = DVector::from_vec(vec![1.0, -2.0, 0.5]);
+        let mut b = &a0 * &x;
+        let mut a = a0.clone();
+        assert!(cholesky_solve_in_place(&mut a, &mut b));
+        assert!((b - x).norm() < 1e-12);
+    }
+
+    #[test]
+    fn gemv_matches_nalgebra() {
+        let m = DMatrix::from_row_slice(2, 3, &[1.0, 2.0, 3.0, -4.0, 5.0, 0.5]);
+        let x = DVector::from_vec(vec![0.3, -1.0, 2.0]);
+        let y0 = DVector::from_vec(vec![7.0, f64::NAN]);
+        let mut y = y0.clone();
+        gemv(&mut y, 2.0, &m, &x, 0.0);
+        assert!((&y - 2.0 * &m * &x).norm() < 1e-14);
+        let mut z = DVector::from_vec(vec![1.0, 2.0]);
+        gemv(&mut z, -1.0, &m, &x, 0.5);
+        let want = DVector::from_vec(vec![0.5, 1.0]) - &m * &x;
+        assert!((z - want).norm() < 1e-14);
+    }
+
+    #[test]
+    fn cholesky_rejects_indefinite_and_nan() {
+        let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        let mut b = DVector::from_vec(vec![1.0, 1.0]);
+        assert!(!cholesky_solve_in_place(&mut a, &mut b));
+        let mut a = DMatrix::from_row_slice(2, 2, &[f64::NAN, 0.0, 0.0, 1.0]);
+        assert!(!cholesky_solve_in_place(&mut a, &mut b));
+    }
+}
