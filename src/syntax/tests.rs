@@ -1332,3 +1332,127 @@ fn error_span_is_in_the_given_source() {
         Ok(file) => panic!("expected an error, parsed {file:?}"),
     }
 }
+
+#[test]
+fn param_value_with_estimate_only() {
+    let items = robot_items("scenario s { robot a: M { m = 1 kg est 1.1 kg } }");
+    let [RobotItem::Value(ParamValue {
+        value,
+        estimate: Some(estimate),
+        interval: None,
+        ..
+    })] = items.as_slice()
+    else {
+        panic!("expected a value with an estimate, found {items:?}");
+    };
+    assert_eq!(
+        (sexp(value), sexp(estimate)),
+        ("1[kg]".to_owned(), "1.1[kg]".to_owned())
+    );
+}
+
+// ------------------------------------------------------- property tests --
+
+mod roundtrip {
+    //! Random expression trees, printed with as few parentheses as the
+    //! precedence table of docs/language.md §4 allows, parse back to the
+    //! same tree.
+
+    use super::{expr, sexp};
+    use proptest::prelude::*;
+
+    #[derive(Clone, Debug)]
+    enum Tree {
+        Number(u16),
+        Name(&'static str),
+        Velocity(&'static str),
+        Neg(Box<Tree>),
+        Binary(char, Box<Tree>, Box<Tree>),
+    }
+
+    /// Binding strength: `+ -` 1, `* /` 2, unary `-` 3, `^` 4, `'` and atoms 5.
+    fn strength(t: &Tree) -> u8 {
+        match t {
+            Tree::Binary('+' | '-', ..) => 1,
+            Tree::Binary('*' | '/', ..) => 2,
+            Tree::Neg(_) => 3,
+            Tree::Binary(..) => 4,
+            _ => 5,
+        }
+    }
+
+    fn wrap(t: &Tree, parens: bool) -> String {
+        if parens {
+            format!("({})", print(t))
+        } else {
+            print(t)
+        }
+    }
+
+    /// Source text with minimal parentheses.
+    fn print(t: &Tree) -> String {
+        match t {
+            Tree::Number(n) => n.to_string(),
+            Tree::Name(n) => (*n).to_owned(),
+            Tree::Velocity(n) => format!("{n}'"),
+            Tree::Neg(inner) => format!("-{}", wrap(inner, strength(inner) < 3)),
+            Tree::Binary(op, l, r) => {
+                let s = strength(t);
+                let (lp, rp) = if *op == '^' {
+                    (strength(l) <= s, strength(r) < s)
+                } else {
+                    // `+` directly followed by `-` would read as the `+-`
+                    // token, so a negated right operand of `+` is wrapped.
+                    let plus_minus = *op == '+' && matches!(**r, Tree::Neg(_));
+                    (strength(l) < s, strength(r) <= s || plus_minus)
+                };
+                format!("{} {op} {}", wrap(l, lp), wrap(r, rp))
+            }
+        }
+    }
+
+    /// The tree in the notation of `super::sexp`.
+    fn expected(t: &Tree) -> String {
+        match t {
+            Tree::Number(n) => n.to_string(),
+            Tree::Name(n) => (*n).to_owned(),
+            Tree::Velocity(n) => format!("(' {n})"),
+            Tree::Neg(inner) => format!("(neg {})", expected(inner)),
+            Tree::Binary(op, l, r) => format!("({op} {} {})", expected(l), expected(r)),
+        }
+    }
+
+    fn tree() -> impl Strategy<Value = Tree> {
+        let names = prop::sample::select(vec!["a", "b", "x", "q1", "lc2"]);
+        let leaf = prop_oneof![
+            (0u16..1000).prop_map(Tree::Number),
+            names.clone().prop_map(Tree::Name),
+            names.prop_map(Tree::Velocity),
+        ];
+        leaf.prop_recursive(5, 32, 2, |inner| {
+            prop_oneof![
+                inner.clone().prop_map(|t| Tree::Neg(Box::new(t))),
+                (
+                    prop::sample::select(vec!['+', '-', '*', '/', '^']),
+                    inner.clone(),
+                    inner
+                )
+                    .prop_map(|(op, l, r)| Tree::Binary(
+                        op,
+                        Box::new(l),
+                        Box::new(r)
+                    )),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        #[test]
+        fn minimal_parentheses_parse_back_to_the_same_tree(t in tree()) {
+            let text = print(&t);
+            prop_assert_eq!(sexp(&expr(&text)), expected(&t), "source: {}", text);
+        }
+    }
+}
