@@ -1401,9 +1401,10 @@ mod roundtrip {
                 let (lp, rp) = if *op == '^' {
                     (strength(l) <= s, strength(r) < s)
                 } else {
-                    // `+` directly followed by `-` would read as the `+-`
-                    // token, so a negated right operand of `+` is wrapped.
-                    let plus_minus = *op == '+' && matches!(**r, Tree::Neg(_));
+                    // The grammar's `add` rule refuses a `-` after `+`, even
+                    // across whitespace (`+-` is the plus-minus token), so a
+                    // right operand of `+` that starts with `-` is wrapped.
+                    let plus_minus = *op == '+' && print(r).starts_with('-');
                     (strength(l) < s, strength(r) <= s || plus_minus)
                 };
                 format!("{} {op} {}", wrap(l, lp), wrap(r, rp))
