@@ -1457,3 +1457,21 @@ mod roundtrip {
         }
     }
 }
+
+#[test]
+fn deep_expression_tree_is_refused() {
+    // `1 + 1 + ...` nests to the left: 600 terms make a tree 600 deep.
+    let sum = vec!["1"; 600].join(" + ");
+    let src = let_src(&sum);
+    match err(&src) {
+        SyntaxError::TooDeep { span, limit } => {
+            assert_eq!(limit, 8 * MAX_NESTING);
+            // A number is depth 1, so the sum of k terms is depth k: the node
+            // that crosses the limit is the sum of the first `limit + 1` terms.
+            let crossing = vec!["1"; limit + 1].join(" + ");
+            assert_eq!(span, at(&src, &crossing));
+        }
+        other => panic!("expected too_deep, found {other:?}"),
+    }
+    ok(&let_src(&vec!["1"; 8 * MAX_NESTING].join(" + ")));
+}
