@@ -309,3 +309,57 @@ fn fences_are_read_with_their_tags() {
     assert_eq!(found[1].tag("error"), None);
     assert_eq!(found[1].text, "b\nc\n");
 }
+
+/// The quoted alternatives of the grammar rule `name = @{ ( "a" | "b" ... ) ... }`.
+fn grammar_alternatives(grammar: &str, name: &str) -> Vec<String> {
+    let start = grammar
+        .find(&format!("\n{name} = "))
+        .unwrap_or_else(|| panic!("rule `{name}` not found in the grammar"));
+    let body = &grammar[start..];
+    let body = &body[..body.find('}').unwrap_or(body.len())];
+    body.split('"')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_owned)
+        .collect()
+}
+
+/// Every keyword and unit name of the grammar is documented.
+#[test]
+fn grammar_keywords_and_units_are_documented() {
+    let grammar = include_str!("../grammar/sync.pest");
+    let keywords = grammar_alternatives(grammar, "keyword");
+    assert!(keywords.len() >= 20, "keywords: {keywords:?}");
+    let bullet_start = DOC.find("- **Keywords.**").unwrap_or(0);
+    let bullet = &DOC[bullet_start..];
+    let bullet = &bullet[..bullet.find("\n- ").unwrap_or(bullet.len())];
+    let listed: Vec<&str> = bullet
+        .split('`')
+        .nth(1)
+        .unwrap_or_default()
+        .split_whitespace()
+        .collect();
+    let mut sorted_keywords: Vec<&str> = keywords.iter().map(String::as_str).collect();
+    sorted_keywords.sort_unstable();
+    let mut sorted_listed = listed.clone();
+    sorted_listed.sort_unstable();
+    assert_eq!(
+        sorted_listed, sorted_keywords,
+        "the keyword list of docs/language.md §2"
+    );
+
+    let units = grammar_alternatives(grammar, "unit_name");
+    assert!(units.len() >= 10, "units: {units:?}");
+    let missing: Vec<&String> = units
+        .iter()
+        .filter(|u| {
+            !DOC.contains(&format!("| `{u}`"))
+                && !DOC.contains(&format!(" `{u}` |"))
+                && !DOC.contains(&format!("`{u}` `"))
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "unit names missing from the table of docs/language.md §3: {missing:?}"
+    );
+}
