@@ -75,7 +75,10 @@ pub fn sym_eigen<T: Real>(
     want_vectors: bool,
 ) -> Option<(Vec<T>, Option<DMatrix<T>>)> {
     let n = a.nrows();
-    let mut a: Vec<T> = a.iter().copied().collect();
+    // Work on A / max|a_ij| so that norms neither overflow nor underflow.
+    let amax = a.iter().fold(T::zero(), |s, x| s.max(abs(*x)));
+    let scale = if amax > T::zero() { amax } else { T::one() };
+    let mut a: Vec<T> = a.iter().map(|x| *x / scale).collect();
     let mut v: Option<Vec<T>> = want_vectors.then(|| {
         let mut v = vec![T::zero(); n * n];
         for i in 0..n {
@@ -133,7 +136,7 @@ pub fn sym_eigen<T: Real>(
             .partial_cmp(&a[j + j * n])
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let values = order.iter().map(|&i| a[i + i * n]).collect();
+    let values = order.iter().map(|&i| a[i + i * n] * scale).collect();
     let vectors = v.map(|v| DMatrix::from_fn(n, n, |r, c| v[r + order[c] * n]));
     Some((values, vectors))
 }

@@ -647,6 +647,76 @@ fn syevr_rejects_small_workspaces_and_bad_arguments() {
     let _ = (&mut w, &mut z, &mut isuppz, &mut m);
 }
 
+/// Entries near the overflow and underflow thresholds still decompose
+/// (the Jacobi kernels work on A / max|a_ij|).
+#[test]
+fn extreme_scales_decompose() {
+    for scale in [1e300, 1e-300, 1e-310] {
+        let mut r = rng(5);
+        let base = random_symmetric(&mut r, 5);
+        let am = &base * scale;
+        let a: Vec<f64> = am.iter().copied().collect();
+        let (mut w, mut z, mut isuppz, mut m) = (vec![0.0; 5], vec![0.0; 25], vec![0; 10], 0);
+        let (mut work, mut iwork) = (vec![0.0; 130], vec![0; 50]);
+        let res = syevr(
+            b'V',
+            b'A',
+            b'U',
+            5,
+            &a,
+            5,
+            0.0,
+            0.0,
+            0,
+            0,
+            -1.0,
+            &mut m,
+            &mut w,
+            &mut z,
+            5,
+            &mut isuppz,
+            &mut work,
+            130,
+            &mut iwork,
+            50,
+        );
+        assert_eq!(res, Ok(()));
+        let (wb, _) = super::jacobi::sym_eigen(base.clone(), false).expect("converges");
+        for i in 0..5 {
+            assert!(
+                (w[i] / scale - wb[i]).abs() < 1e-10,
+                "scale {scale:e}: {} vs {}",
+                w[i] / scale,
+                wb[i]
+            );
+        }
+        let mut g = a.clone();
+        let (mut s, mut u, mut vt) = (vec![0.0; 5], vec![0.0; 25], vec![0.0; 25]);
+        let mut work = vec![0.0; 200];
+        let res = gesdd(
+            b'S',
+            5,
+            5,
+            &mut g,
+            5,
+            &mut s,
+            &mut u,
+            5,
+            &mut vt,
+            5,
+            &mut work,
+            200,
+            &mut [],
+        );
+        assert_eq!(res, Ok(()));
+        let mut abs_w: Vec<f64> = wb.iter().map(|x| x.abs()).collect();
+        abs_w.sort_by(|x, y| y.total_cmp(x));
+        for i in 0..5 {
+            assert!((s[i] / scale - abs_w[i]).abs() < 1e-10, "scale {scale:e}");
+        }
+    }
+}
+
 #[test]
 fn syevr_nan_input_is_an_error_not_a_hang() {
     let mut a = vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
