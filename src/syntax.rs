@@ -42,8 +42,24 @@ pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
     }
     check_nesting(source, text)?;
     pest::set_call_limit(std::num::NonZeroUsize::new(PEST_CALL_LIMIT));
-    let pairs = SyncParser::parse(Rule::file, text)
-        .map_err(|error| error::from_pest(source, text, error))?;
+    let pairs = match SyncParser::parse(Rule::file, text) {
+        Ok(pairs) => pairs,
+        Err(_) => {
+            // Parse again with pest's attempt tracking, which finds the
+            // furthest position reached and the literal tokens expected
+            // there; it costs time, so only failing files pay for it.
+            pest::set_error_detail(true);
+            let detailed = SyncParser::parse(Rule::file, text).err();
+            pest::set_error_detail(false);
+            return Err(match detailed {
+                Some(error) => error::from_pest(source, text, error),
+                None => SyntaxError::Internal {
+                    span: Span::file_start(source),
+                    detail: "the parse failed once and then succeeded".to_owned(),
+                },
+            });
+        }
+    };
     lower::file(source, pairs)
 }
 

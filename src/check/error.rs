@@ -138,6 +138,18 @@ pub enum CheckError {
         #[help]
         help: String,
     },
+    /// A name the language reserves for something else.
+    #[error("`{name}` is a reserved name")]
+    #[diagnostic(code(sync::check::reserved_name), help("{help}"))]
+    ReservedName {
+        /// Where it was declared.
+        #[label("reserved")]
+        span: Span,
+        /// The name.
+        name: String,
+        /// What to do.
+        help: &'static str,
+    },
     /// Something is declared twice.
     #[error("{what} `{name}` is defined twice")]
     #[diagnostic(
@@ -336,6 +348,19 @@ pub enum CheckError {
         found: String,
         /// What to write.
         help: &'static str,
+    },
+    /// Inertia, gravity or potential that depends on a joint velocity.
+    #[error("expected {what} to depend on joint angles only, found a joint velocity")]
+    #[diagnostic(
+        code(sync::check::velocity_dependence),
+        help("A(x), C(x) and the potential P(x) of eq. 1 depend on the angles x only; move velocity terms into the Coriolis matrix")
+    )]
+    VelocityDependence {
+        /// The entry.
+        #[label("depends on a velocity")]
+        span: Span,
+        /// The quantity.
+        what: &'static str,
     },
     /// A value that must be known before the run depends on a variable.
     #[error("expected a constant, found an expression of `{name}`")]
@@ -847,6 +872,7 @@ impl CheckError {
             | UnknownWord { span, .. }
             | UnknownGenerator { span, .. }
             | Duplicate { span, .. }
+            | ReservedName { span, .. }
             | UnknownModule { span, .. }
             | UnknownImport { span, .. }
             | BadUsePath { span, .. }
@@ -859,6 +885,7 @@ impl CheckError {
             | FunctionUnits { span, .. }
             | BadPower { span, .. }
             | NotConstant { span, .. }
+            | VelocityDependence { span, .. }
             | BadDerivative { span, .. }
             | NotFinite { span, .. }
             | Arity { span, .. }

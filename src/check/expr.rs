@@ -178,7 +178,13 @@ impl Checker<'_> {
                         variable: Some((format!("{name}'"), span)),
                     })),
                     (_, ExprKind::Name(name)) if !scope.names.contains_key(name) => {
-                        self.name(name, inner.span, scope).map(|_| ())?;
+                        // An unknown name is reported by `name`; a known one
+                        // (`pi`, `t`, `I`) has no derivative to take.
+                        self.name(name, inner.span, scope)?;
+                        self.errors.push(CheckError::BadDerivative {
+                            span: inner.span,
+                            found: format!("`{name}`"),
+                        });
                         None
                     }
                     (_, ExprKind::Name(name)) => {
@@ -252,7 +258,16 @@ impl Checker<'_> {
         let mut scale = 1.0;
         for factor in &unit.factors {
             let (d, s) = units::lookup(&factor.name)?;
-            dim = d.powi(factor.exponent).and_then(|p| dim.times(p))?;
+            let Some(next) = d.powi(factor.exponent).and_then(|p| dim.times(p)) else {
+                self.errors.push(CheckError::BadPower {
+                    span: unit.span,
+                    expected: "a unit with exponents between -127 and 127",
+                    found: "an exponent overflow".to_owned(),
+                    help: "simplify the unit",
+                });
+                return None;
+            };
+            dim = next;
             scale *= s.powi(factor.exponent);
         }
         Some((dim, scale))
@@ -657,6 +672,7 @@ impl Checker<'_> {
         }
         let constant_scope = Scope::default();
         let mut values = [None, None, None];
+        let mut slot_spans: [Option<Span>; 3] = [None; 3];
         for (position, arg) in args.iter().enumerate() {
             let slot = match arg.name.as_ref().map(|n| n.name.as_str()) {
                 Some("sigma") => 0,
@@ -672,6 +688,16 @@ impl Checker<'_> {
                     return None;
                 }
             };
+            if values[slot].is_some() {
+                self.errors.push(CheckError::Duplicate {
+                    span: arg.value.span,
+                    first: slot_spans[slot].unwrap_or(span),
+                    what: "argument",
+                    name: ["sigma", "hold", "seed"][slot].to_owned(),
+                });
+                return None;
+            }
+            slot_spans[slot] = Some(arg.value.span);
             match self.value(&arg.value, &constant_scope)? {
                 Value::Scalar(t) => values[slot] = Some(t),
                 other => {

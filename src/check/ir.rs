@@ -344,3 +344,21 @@ pub fn eval(expr: &ExprNode, env: &Env<'_>) -> f64 {
         ExprNode::Noise { .. } => 0.0,
     }
 }
+
+/// True when `expr` mentions a joint velocity anywhere.
+pub fn mentions_rate(expr: &ExprNode) -> bool {
+    match expr {
+        ExprNode::JointRate(_) => true,
+        ExprNode::Const(_)
+        | ExprNode::Param(_)
+        | ExprNode::Joint(_)
+        | ExprNode::Time
+        | ExprNode::Noise { .. } => false,
+        ExprNode::Neg(a) | ExprNode::Call(_, a) => mentions_rate(a),
+        ExprNode::Add(a, b)
+        | ExprNode::Sub(a, b)
+        | ExprNode::Mul(a, b)
+        | ExprNode::Div(a, b)
+        | ExprNode::Pow(a, b) => mentions_rate(a) || mentions_rate(b),
+    }
+}

@@ -71,7 +71,13 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
                     Some(u) => checker.unit(u).map_or(Dim::NONE, |(d, _)| d),
                     None => Dim::NONE,
                 };
-                if declare(name, "parameter", errors) {
+                if matches!(name.name.as_str(), "x0" | "dx0") {
+                    errors.push(CheckError::ReservedName {
+                        span: name.span,
+                        name: name.name.clone(),
+                        help: "`x0` and `dx0` are the robot's initial state; rename the parameter",
+                    });
+                } else if declare(name, "parameter", errors) {
                     let index = params.len();
                     params.push(ModelParam {
                         name: name.name.clone(),
@@ -299,20 +305,11 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
 
 /// Inertia, gravity and potential depend on angles only, not velocities.
 fn no_rates(checker: &mut Checker<'_>, entry: &Typed, what: &'static str) {
-    if let Some((name, span)) = &entry.variable {
-        if name.ends_with('\'') {
-            checker.errors.push(CheckError::MisplacedFunction {
-                span: *span,
-                func: name.clone(),
-                place: "in a quantity that depends on angles only",
-                help: match what {
-                    "the inertia matrix" => {
-                        "the inertia matrix A(x) depends on the joint angles only"
-                    }
-                    _ => "gravity and potential energy depend on the joint angles only",
-                },
-            });
-        }
+    if ir::mentions_rate(&entry.expr) {
+        checker.errors.push(CheckError::VelocityDependence {
+            span: entry.span,
+            what,
+        });
     }
 }
 

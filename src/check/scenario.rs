@@ -357,6 +357,7 @@ fn check_robot(
     let mut dx0 = vec![0.0; n];
     let mut x0_span = None;
     let mut limits: Vec<Option<(f64, f64)>> = vec![None; n];
+    let mut limit_spans: Vec<Option<Span>> = vec![None; n];
 
     for item in &robot.items {
         match item {
@@ -443,6 +444,16 @@ fn check_robot(
                     });
                     continue;
                 };
+                if let Some(first) = limit_spans[k] {
+                    errors.push(CheckError::Duplicate {
+                        span: limit.span,
+                        first,
+                        what: "limit of joint",
+                        name: limit.joint.name.clone(),
+                    });
+                    continue;
+                }
+                limit_spans[k] = Some(limit.span);
                 if let Some((lo, hi)) =
                     check_bounds(&limit.bounds, Dim::NONE, "a joint limit", errors)
                 {

@@ -120,22 +120,65 @@ impl SyntaxError {
 }
 
 /// Turns pest's error into a [`SyntaxError`] with readable token names.
+///
+/// With pest's attempt tracking on, the error also knows the furthest
+/// position any rule reached and the literal tokens (`:`, `=`, `)`) that
+/// could have continued there; that position is where the user's mistake
+/// is, so it wins over pest's rule-level position.
 pub(super) fn from_pest(
     source: SourceId,
     text: &str,
     error: pest::error::Error<Rule>,
 ) -> SyntaxError {
-    let position = match error.location {
+    let rule_position = match error.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((start, _)) => start,
     };
-    let position = position.min(text.len());
+    let mut position = rule_position.min(text.len());
+    let mut literals: Vec<String> = Vec::new();
+    if let Some(attempts) = error.parse_attempts() {
+        let furthest = attempts.max_position;
+        // Only a furthest position that starts a new token is trusted: one
+        // inside a word comes from lookaheads such as `!keyword`.
+        let starts_token = text[..furthest.min(text.len())]
+            .chars()
+            .next_back()
+            .is_some_and(char::is_whitespace);
+        if furthest > position
+            && starts_token
+            && furthest <= text.len()
+            && text.is_char_boundary(furthest)
+        {
+            literals = attempts
+                .expected_tokens()
+                .iter()
+                .map(|t| t.to_string())
+                .filter(|token| is_punctuation(token) && token != "'" && token != "_")
+                .map(|token| match token.as_str() {
+                    "+" | "-" | "*" | "/" | "^" => "an operator".to_owned(),
+                    _ => format!("`{token}`"),
+                })
+                .collect();
+            literals.sort();
+            literals.dedup();
+            if !literals.is_empty() {
+                position = furthest;
+            }
+        }
+    }
     let (found, found_len) = describe_found(&text[position..]);
     let span = Span::new(source, position, position + found_len);
     match error.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => {
-            let mut expected = describe_expected(&positives);
-            if found_len == 0 && unclosed_braces(&text[..position]) > 0 {
+            let mut words = literals;
+            if position == rule_position || words.is_empty() {
+                words.extend(expected_rules(&positives));
+            }
+            let mut seen = std::collections::BTreeSet::new();
+            words.retain(|w| seen.insert(w.clone()));
+            let mut expected = join_or(&words);
+            if found_len == 0 && unclosed_braces(&text[..position]) > 0 && !expected.contains("`}`")
+            {
                 expected = format!("{expected}, or `}}` to close the block");
             }
             let help = help_for(&positives, &text[position..]);
@@ -148,6 +191,25 @@ pub(super) fn from_pest(
             }
         }
         pest::error::ErrorVariant::CustomError { .. } => SyntaxError::TooComplex { span },
+    }
+}
+
+/// Literal tokens worth naming in "expected ..." (not whitespace, comments
+/// or the letters of keywords).
+fn is_punctuation(token: &str) -> bool {
+    !token.is_empty()
+        && !token
+            .chars()
+            .any(|c| c.is_alphanumeric() || c.is_whitespace() || c == '\u{feff}')
+        && !matches!(token, "//" | "/*" | "*/")
+}
+
+/// "a", "a or b", "a, b or c".
+fn join_or(words: &[String]) -> String {
+    match words {
+        [] => "something else".to_owned(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} or {}", init.join(", "), last),
     }
 }
 
@@ -207,16 +269,16 @@ fn is_keyword(word: &str) -> bool {
     )
 }
 
-/// Readable names for the tokens pest expected, deduplicated and sorted.
-fn describe_expected(positives: &[Rule]) -> String {
+/// Readable names for the rules pest expected, deduplicated and sorted.
+fn expected_rules(positives: &[Rule]) -> Vec<String> {
     let mut names: Vec<&'static str> = positives.iter().filter_map(|r| rule_name(*r)).collect();
     names.sort_unstable();
     names.dedup();
-    match names.as_slice() {
-        [] => "something else".to_owned(),
-        [one] => (*one).to_owned(),
-        [init @ .., last] => format!("{} or {}", init.join(", "), last),
-    }
+    names
+        .into_iter()
+        .filter(|n| *n != "`'`")
+        .map(str::to_owned)
+        .collect()
 }
 
 /// The readable name of a rule the user can meet in an error.
