@@ -24,6 +24,7 @@ pub mod diag;
 #[allow(unsafe_code)]
 pub mod lapack_provider;
 pub mod lmi;
+pub mod models;
 pub mod polytope;
 pub mod simulate;
 pub mod source;

@@ -1,0 +1,532 @@
+//! The model stage: from the checked IR to the symbolic and numeric models
+//! every later stage uses.
+//!
+//! - [`SymbolicModel::lower`]: a checked [`ir::Model`] into an [`ExprPool`],
+//!   with `coriolis = auto` derived by Christoffel symbols and `gravity =
+//!   auto` from the potential;
+//! - [`check_robot`]: the model checks that need algebra, per robot over its
+//!   uncertainty box (skew symmetry of `A'/2 - B`, positive definiteness of
+//!   the inertia), as diagnostics pointing at the model's source;
+//! - [`robot_polytope`] and [`lmi_input`]: the vertex set of eq. 20 and the
+//!   plain-number input of the LMI stage;
+//! - [`network`]: the simulator's network, with the plant and the controller's
+//!   model compiled to evaluation tapes ([`CompiledManipulator`]), the
+//!   reference and its exact derivatives ([`CompiledReference`]) and the
+//!   disturbances ([`ExprDisturbance`]).
+
+mod error;
+#[cfg(test)]
+mod tests;
+
+pub use error::ModelError;
+
+use crate::check::ir::{self, ExprNode, Func};
+use crate::lmi::{RobotLmiInput, VertexInput};
+use crate::polytope::{self, ParamRange, Polytope, PolytopeOptions, UncertaintyBox};
+use crate::simulate::{self, Disturbance, Manipulator, Network, Reference, RobotSpec};
+use crate::symbolic::{self, ExprId, ExprPool, Interval, SymMatrix, Tape, TapeScratch, Var};
+use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+/// A model's symbolic matrices in their own expression pool.
+#[derive(Clone, Debug)]
+pub struct SymbolicModel {
+    /// The pool holding every expression.
+    pub pool: ExprPool,
+    /// Joint count n.
+    pub joints: usize,
+    /// Number of parameters (indexed like [`ir::Model::params`]).
+    pub params: usize,
+    /// The inertia matrix A(x).
+    pub inertia: SymMatrix,
+    /// The Coriolis matrix B(x, x'), written or derived.
+    pub coriolis: SymMatrix,
+    /// The gravity torque C(x), written or derived.
+    pub gravity: Vec<ExprId>,
+}
+
+impl SymbolicModel {
+    /// Lowers a checked model.
+    pub fn lower(model: &ir::Model) -> Result<SymbolicModel, ModelError> {
+        let n = model.joints.len();
+        let mut pool = ExprPool::new();
+        let mut lowering = Lowering::default();
+        let mut matrix = |pool: &mut ExprPool, rows: &[Vec<ir::Expr>]| -> Result<SymMatrix, ModelError> {
+            let rows = rows
+                .iter()
+                .map(|r| r.iter().map(|e| lowering.lower(pool, e)).collect::<Result<Vec<_>, _>>())
+                .collect::<Result<Vec<_>, _>>()?;
+            SymMatrix::from_rows(rows).map_err(|e| ModelError::Symbolic {
+                model: model.name.clone(),
+                detail: e.to_string(),
+            })
+        };
+        let inertia = matrix(&mut pool, &model.inertia)?;
+        let coriolis = match &model.coriolis {
+            ir::Coriolis::Explicit { entries, .. } => matrix(&mut pool, entries)?,
+            ir::Coriolis::Auto(_) => symbolic::christoffel_coriolis(&mut pool, &inertia, n).map_err(|e| {
+                ModelError::Symbolic {
+                    model: model.name.clone(),
+                    detail: e.to_string(),
+                }
+            })?,
+        };
+        let mut lowering = Lowering::default();
+        let gravity = match &model.gravity {
+            ir::Gravity::Explicit(entries) => entries
+                .iter()
+                .map(|e| lowering.lower(&mut pool, e))
+                .collect::<Result<Vec<_>, _>>()?,
+            ir::Gravity::FromPotential(p) => {
+                let p = lowering.lower(&mut pool, p)?;
+                symbolic::gravity_from_potential(&mut pool, p, n)
+            }
+            ir::Gravity::None => vec![pool.zero(); n],
+        };
+        Ok(SymbolicModel {
+            pool,
+            joints: n,
+            params: model.params.len(),
+            inertia,
+            coriolis,
+            gravity,
+        })
+    }
+
+    /// Compiles A, B and C with the parameters fixed to `values` into a
+    /// manipulator the simulator can evaluate.
+    pub fn compile(&self, values: &[f64], model: &str) -> Result<CompiledManipulator, ModelError> {
+        let mut pool = self.pool.clone();
+        let bound: Vec<Option<f64>> = values.iter().map(|v| Some(*v)).collect();
+        let mut outputs: Vec<ExprId> = Vec::with_capacity(2 * self.joints * self.joints + self.joints);
+        for m in [&self.inertia, &self.coriolis] {
+            for &e in m.entries() {
+                outputs.push(pool.bind_params(e, &bound));
+            }
+        }
+        for &e in &self.gravity {
+            outputs.push(pool.bind_params(e, &bound));
+        }
+        let n = self.joints as u32;
+        let inputs: Vec<Var> = (0..n).map(Var::Q).chain((0..n).map(Var::Dq)).collect();
+        let tape = Tape::compile(&pool, &outputs, &inputs).map_err(|e| ModelError::Symbolic {
+            model: model.to_owned(),
+            detail: e.to_string(),
+        })?;
+        Ok(CompiledManipulator::new(tape, self.joints))
+    }
+}
+
+/// Lowers IR expressions into a pool, sharing common subtrees (`let`s).
+#[derive(Default)]
+struct Lowering {
+    memo: HashMap<*const ExprNode, ExprId>,
+}
+
+impl Lowering {
+    fn lower(&mut self, pool: &mut ExprPool, expr: &ir::Expr) -> Result<ExprId, ModelError> {
+        let key = Arc::as_ptr(expr);
+        if let Some(id) = self.memo.get(&key) {
+            return Ok(*id);
+        }
+        let id = match &**expr {
+            ExprNode::Const(c) => pool.constant(*c),
+            ExprNode::Param(i) => pool.param(index(*i)),
+            ExprNode::Joint(k) => pool.q(index(*k)),
+            ExprNode::JointRate(k) => pool.dq(index(*k)),
+            ExprNode::Time => pool.time(),
+            ExprNode::Neg(a) => {
+                let a = self.lower(pool, a)?;
+                pool.neg(a)
+            }
+            ExprNode::Add(a, b) | ExprNode::Sub(a, b) | ExprNode::Mul(a, b) | ExprNode::Div(a, b) => {
+                let (x, y) = (self.lower(pool, a)?, self.lower(pool, b)?);
+                match &**expr {
+                    ExprNode::Add(..) => pool.add(x, y),
+                    ExprNode::Sub(..) => pool.sub(x, y),
+                    ExprNode::Mul(..) => pool.mul(x, y),
+                    _ => pool.div(x, y),
+                }
+            }
+            ExprNode::Pow(a, b) => {
+                let base = self.lower(pool, a)?;
+                match **b {
+                    ExprNode::Const(e) if e.fract() == 0.0 && e.abs() <= 64.0 => pool.powi(base, e as i32),
+                    _ => {
+                        let exponent = self.lower(pool, b)?;
+                        pool.powf(base, exponent)
+                    }
+                }
+            }
+            ExprNode::Call(f, a) => {
+                let a = self.lower(pool, a)?;
+                match f {
+                    Func::Sin => pool.sin(a),
+                    Func::Cos => pool.cos(a),
+                    Func::Sqrt => pool.sqrt(a),
+                    Func::Exp => pool.exp(a),
+                    Func::Tan => {
+                        let (s, c) = (pool.sin(a), pool.cos(a));
+                        pool.div(s, c)
+                    }
+                    Func::Abs => {
+                        let square = pool.powi(a, 2);
+                        pool.sqrt(square)
+                    }
+                }
+            }
+            ExprNode::Noise { .. } => return Err(ModelError::NoiseInModel),
+        };
+        self.memo.insert(key, id);
+        Ok(id)
+    }
+}
+
+fn index(i: usize) -> u32 {
+    u32::try_from(i).unwrap_or(u32::MAX)
+}
+
+/// The parameter values of a robot: true (`plant`) or identified.
+pub fn param_values(robot: &ir::Robot, plant: bool) -> Vec<f64> {
+    robot
+        .params
+        .iter()
+        .map(|p| if plant { p.value } else { p.estimate })
+        .collect()
+}
+
+/// The uncertainty box of a robot: intervals where given, the identified
+/// value where the parameter is known exactly, joint limits where declared.
+pub fn uncertainty_box(robot: &ir::Robot) -> UncertaintyBox {
+    UncertaintyBox {
+        params: robot
+            .params
+            .iter()
+            .map(|p| match p.interval {
+                Some((lo, hi)) => ParamRange::Uncertain(Interval::new(lo, hi)),
+                None => ParamRange::Certain(p.estimate),
+            })
+            .collect(),
+        joint_limits: robot.limits.iter().map(|l| l.map(|(lo, hi)| Interval::new(lo, hi))).collect(),
+    }
+}
+
+/// The model checks that need algebra, for one robot over its box: the
+/// skew symmetry of `A'/2 - B` (NOTES §1) and the positive definiteness of
+/// the inertia over the box and every joint angle.
+pub fn check_robot(sym: &SymbolicModel, model: &ir::Model, robot: &ir::Robot) -> Vec<ModelError> {
+    let mut problems = Vec::new();
+    let ubox = uncertainty_box(robot);
+    let mut pool = sym.pool.clone();
+    let sbox = ubox.sample_box(2.0);
+    match symbolic::check_skew_symmetry(&mut pool, &sym.inertia, &sym.coriolis, &sbox, &symbolic::CheckOptions::default()) {
+        Ok(symbolic::SkewCheck::Holds { .. }) => {}
+        Ok(symbolic::SkewCheck::Fails { row, col, residual, witness }) => {
+            let span = match &model.coriolis {
+                ir::Coriolis::Explicit { spans, .. } => spans.get(row).and_then(|r| r.get(col)).copied(),
+                ir::Coriolis::Auto(span) => Some(*span),
+            };
+            problems.push(ModelError::SkewSymmetry {
+                span: span.unwrap_or(model.span),
+                model: model.name.clone(),
+                i: row + 1,
+                j: col + 1,
+                residual,
+                value: witness.residual,
+            });
+        }
+        Err(e) => problems.push(ModelError::Symbolic {
+            model: model.name.clone(),
+            detail: e.to_string(),
+        }),
+    }
+    match polytope::check_positive_definite(&sym.pool, &sym.inertia, &ubox, &polytope::PdOptions::default()) {
+        Ok(polytope::PdCheck::PositiveDefinite { .. }) => {}
+        Ok(polytope::PdCheck::NotPositiveDefinite { point, min_eigenvalue }) => {
+            problems.push(ModelError::NotPositiveDefinite {
+                span: robot.span,
+                robot: robot.name.clone(),
+                model: model.name.clone(),
+                at: describe_point(model, &point.params, &point.q),
+                min_eigenvalue,
+            });
+        }
+        Ok(polytope::PdCheck::Inconclusive { vertex, min_eigenvalue, .. }) => {
+            problems.push(ModelError::PositiveDefiniteUnproved {
+                span: robot.span,
+                robot: robot.name.clone(),
+                vertex,
+                min_eigenvalue,
+            });
+        }
+        Err(e) => problems.push(ModelError::Polytope {
+            span: robot.span,
+            robot: robot.name.clone(),
+            detail: e.to_string(),
+        }),
+    }
+    problems
+}
+
+fn describe_point(model: &ir::Model, params: &[f64], q: &[f64]) -> String {
+    let mut parts: Vec<String> = model
+        .params
+        .iter()
+        .zip(params)
+        .map(|(p, v)| format!("{} = {v:.4}", p.name))
+        .collect();
+    parts.extend(model.joints.iter().zip(q).map(|(j, v)| format!("{j} = {:.2} deg", v.to_degrees())));
+    parts.join(", ")
+}
+
+/// The sound vertex set of eq. 20 for one robot.
+pub fn robot_polytope(sym: &SymbolicModel, robot: &ir::Robot, options: &PolytopeOptions) -> Result<Polytope, ModelError> {
+    polytope::build_polytope(&sym.pool, &sym.inertia, &uncertainty_box(robot), options).map_err(|e| ModelError::Polytope {
+        span: robot.span,
+        robot: robot.name.clone(),
+        detail: e.to_string(),
+    })
+}
+
+/// The LMI stage's input for one robot (Theorem 2 with its degree N_i).
+pub fn lmi_input(robot: &ir::Robot, degree: usize, polytope: &Polytope) -> RobotLmiInput {
+    let c = &robot.controller;
+    let vertices = polytope
+        .vertices
+        .iter()
+        .enumerate()
+        .map(|(index, v)| VertexInput {
+            index,
+            atom_values: polytope.atoms.iter().map(|a| a.name.clone()).zip(v.atom_values.iter().copied()).collect(),
+            d: v.matrix.clone(),
+        })
+        .collect();
+    let mut input = RobotLmiInput::new(robot.name.clone(), c.gamma, c.k.clone(), c.h1.clone(), c.h2.clone(), c.j.clone(), degree, vertices);
+    input.margin = c.margin;
+    input.objective = match c.objective {
+        ir::Objective::Feasible => crate::lmi::Objective::Feasible,
+        ir::Objective::MinGamma => crate::lmi::Objective::MinGamma,
+        ir::Objective::MaxSyncGain => crate::lmi::Objective::MaxSyncGain,
+    };
+    input.fixed_h = c.fixed_h.clone();
+    input.fixed_ks = c.fixed_ks.clone();
+    input
+}
+
+/// The simulator's network for a checked scenario, with synchronising
+/// gains `ks` (one per robot).
+pub fn network(scenario: &ir::Scenario, symbolic: &[SymbolicModel], ks: &[DMatrix<f64>]) -> Result<Network, ModelError> {
+    let mut robots = Vec::with_capacity(scenario.robots.len());
+    for (i, robot) in scenario.robots.iter().enumerate() {
+        let model_name = scenario.models.get(robot.model).map_or("?", |m| m.name.as_str());
+        let sym = symbolic.get(robot.model).ok_or(ModelError::NoiseInModel)?;
+        let plant = sym.compile(&param_values(robot, true), model_name)?;
+        let model = sym.compile(&param_values(robot, false), model_name)?;
+        let c = &robot.controller;
+        let disturbance: Option<Arc<dyn Disturbance>> = if robot.disturbance.is_empty() {
+            None
+        } else {
+            Some(Arc::new(ExprDisturbance {
+                entries: robot.disturbance.clone(),
+                robot: index(i),
+            }))
+        };
+        robots.push(RobotSpec {
+            name: robot.name.clone(),
+            plant: Arc::new(plant),
+            model: Arc::new(model),
+            k: c.k.clone(),
+            beta: c.beta.clone(),
+            ks: ks.get(i).cloned().unwrap_or_else(|| DMatrix::zeros(scenario.joints, scenario.joints)),
+            h1: c.h1.clone(),
+            h2: c.h2.clone(),
+            j: c.j.clone(),
+            gamma: c.gamma,
+            x0: robot.x0.clone(),
+            dx0: robot.dx0.clone(),
+            disturbance,
+        });
+    }
+    Ok(Network {
+        robots,
+        neighbours: scenario.graph.neighbours.clone(),
+        reference: Arc::new(CompiledReference::new(&scenario.reference)?),
+    })
+}
+
+/// A tape with a small pool of register files, so that the two closed
+/// loops the simulator runs in parallel rarely wait for each other.
+#[derive(Debug)]
+struct SharedTape {
+    tape: Tape,
+    slots: [Mutex<Buffers>; 2],
+}
+
+#[derive(Debug)]
+struct Buffers {
+    scratch: TapeScratch,
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+}
+
+impl SharedTape {
+    fn new(tape: Tape) -> Self {
+        let buffers = || {
+            Mutex::new(Buffers {
+                scratch: tape.scratch(),
+                inputs: vec![0.0; tape.n_inputs()],
+                outputs: vec![0.0; tape.n_outputs()],
+            })
+        };
+        SharedTape {
+            slots: [buffers(), buffers()],
+            tape,
+        }
+    }
+
+    /// Evaluates with inputs written by `fill` and hands the outputs (NaN
+    /// on failure, which the simulator reports as divergence) to `read`.
+    fn with(&self, fill: impl FnOnce(&mut [f64]), read: impl FnOnce(&[f64])) {
+        let guard = self.slots[0].try_lock().or_else(|_| self.slots[1].try_lock()).ok();
+        let mut guard = match guard {
+            Some(g) => g,
+            None => match self.slots[0].lock() {
+                Ok(g) => g,
+                Err(poisoned) => poisoned.into_inner(),
+            },
+        };
+        let buffers = &mut *guard;
+        fill(&mut buffers.inputs);
+        if self.tape.eval(&buffers.inputs, &mut buffers.scratch, &mut buffers.outputs).is_err() {
+            buffers.outputs.fill(f64::NAN);
+        }
+        read(&buffers.outputs);
+    }
+}
+
+/// A manipulator model compiled to an evaluation tape with its parameters
+/// fixed: the production model path of the simulator.
+#[derive(Debug)]
+pub struct CompiledManipulator {
+    shared: SharedTape,
+    joints: usize,
+}
+
+impl CompiledManipulator {
+    fn new(tape: Tape, joints: usize) -> Self {
+        CompiledManipulator {
+            shared: SharedTape::new(tape),
+            joints,
+        }
+    }
+}
+
+impl Manipulator for CompiledManipulator {
+    fn joints(&self) -> usize {
+        self.joints
+    }
+
+    fn eval(&self, q: &[f64], dq: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>, c: &mut DVector<f64>) {
+        let n = self.joints;
+        self.shared.with(
+            |inputs| {
+                inputs[..n].copy_from_slice(&q[..n]);
+                inputs[n..2 * n].copy_from_slice(&dq[..n]);
+            },
+            |out| {
+                for i in 0..n {
+                    for j in 0..n {
+                        a[(i, j)] = out[i * n + j];
+                        b[(i, j)] = out[n * n + i * n + j];
+                    }
+                    c[i] = out[2 * n * n + i];
+                }
+            },
+        );
+    }
+}
+
+/// The reference x_r(t) with its exact first and second derivatives,
+/// compiled to one tape.
+#[derive(Debug)]
+pub struct CompiledReference {
+    shared: SharedTape,
+    joints: usize,
+}
+
+impl CompiledReference {
+    /// Compiles the per-joint reference expressions of `t`.
+    pub fn new(reference: &[ir::Expr]) -> Result<Self, ModelError> {
+        let mut pool = ExprPool::new();
+        let mut lowering = Lowering::default();
+        let r: Vec<ExprId> = reference.iter().map(|e| lowering.lower(&mut pool, e)).collect::<Result<_, _>>()?;
+        let dr: Vec<ExprId> = r.iter().map(|&e| pool.diff(e, Var::Time)).collect();
+        let ddr: Vec<ExprId> = dr.iter().map(|&e| pool.diff(e, Var::Time)).collect();
+        let outputs: Vec<ExprId> = r.iter().chain(&dr).chain(&ddr).copied().collect();
+        let tape = Tape::compile(&pool, &outputs, &[Var::Time]).map_err(|e| ModelError::Symbolic {
+            model: "reference".to_owned(),
+            detail: e.to_string(),
+        })?;
+        Ok(CompiledReference {
+            shared: SharedTape::new(tape),
+            joints: reference.len(),
+        })
+    }
+}
+
+impl Reference for CompiledReference {
+    fn joints(&self) -> usize {
+        self.joints
+    }
+
+    fn eval(&self, t: f64, r: &mut [f64], dr: &mut [f64], ddr: &mut [f64]) {
+        let n = self.joints;
+        self.shared.with(
+            |inputs| inputs[0] = t,
+            |out| {
+                r[..n].copy_from_slice(&out[..n]);
+                dr[..n].copy_from_slice(&out[n..2 * n]);
+                ddr[..n].copy_from_slice(&out[2 * n..3 * n]);
+            },
+        );
+    }
+}
+
+/// A disturbance given by expressions of `t`, with `noise(...)` terms drawn
+/// from seeded zero-order-held Gaussian streams (reproducible from the seed).
+#[derive(Clone, Debug)]
+pub struct ExprDisturbance {
+    entries: Vec<ir::Expr>,
+    robot: u32,
+}
+
+impl Disturbance for ExprDisturbance {
+    fn eval(&self, t: f64, w: &mut [f64]) {
+        for (joint, (out, expr)) in w.iter_mut().zip(&self.entries).enumerate() {
+            *out = eval_with_noise(expr, t, self.robot, joint);
+        }
+    }
+}
+
+/// Evaluates a disturbance expression at `t` (recursion bounded by the
+/// parser's expression depth limit).
+fn eval_with_noise(expr: &ExprNode, t: f64, robot: u32, joint: usize) -> f64 {
+    let go = |e: &ExprNode| eval_with_noise(e, t, robot, joint);
+    match expr {
+        ExprNode::Noise { sigma, hold, seed } => {
+            let k = if t <= 0.0 { 0 } else { (t / hold).floor() as u64 };
+            sigma * simulate::GaussianZoh::new(*seed, robot, Vec::new(), *hold).sample(joint, k)
+        }
+        ExprNode::Time => t,
+        ExprNode::Const(c) => *c,
+        ExprNode::Param(_) | ExprNode::Joint(_) | ExprNode::JointRate(_) => f64::NAN,
+        ExprNode::Neg(a) => -go(a),
+        ExprNode::Add(a, b) => go(a) + go(b),
+        ExprNode::Sub(a, b) => go(a) - go(b),
+        ExprNode::Mul(a, b) => go(a) * go(b),
+        ExprNode::Div(a, b) => go(a) / go(b),
+        ExprNode::Pow(a, b) => go(a).powf(go(b)),
+        ExprNode::Call(f, a) => f.apply(go(a)),
+    }
+}

@@ -1,0 +1,118 @@
+//! Errors of the model stage: model checks that need algebra, and failures
+//! to lower or compile a model.
+
+use crate::span::Span;
+use miette::Diagnostic;
+use thiserror::Error;
+
+/// A problem found while building or checking a robot's models.
+#[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
+pub enum ModelError {
+    /// `A'/2 - B` is not skew-symmetric.
+    #[error("model `{model}` breaks the skew-symmetry property: (A'/2 - B) + (A'/2 - B)' is nonzero at [{i},{j}]")]
+    #[diagnostic(
+        code(sync::model::skew_symmetry),
+        help("the method needs v'(A'/2 - B)v = 0 (NOTES §1); fix the Coriolis entry, or write `coriolis = auto` to derive it from the inertia")
+    )]
+    SkewSymmetry {
+        /// The Coriolis entry (or the `auto`).
+        #[label("this entry: residual {residual}")]
+        span: Span,
+        /// The model.
+        model: String,
+        /// Row (1-based).
+        i: usize,
+        /// Column (1-based).
+        j: usize,
+        /// The residual, simplified.
+        residual: String,
+        /// Its value at a witness point.
+        value: f64,
+    },
+    /// The inertia is not positive definite somewhere in the robot's box.
+    #[error("inertia of robot `{robot}` ({model}) is not positive definite at {at}: smallest eigenvalue {min_eigenvalue:.6e}")]
+    #[diagnostic(
+        code(sync::model::inertia_not_positive_definite),
+        help("a physical inertia matrix is positive definite; check the model's inertia and the robot's intervals")
+    )]
+    NotPositiveDefinite {
+        /// The robot.
+        #[label("over this robot's uncertainty box")]
+        span: Span,
+        /// The robot's name.
+        robot: String,
+        /// The model.
+        model: String,
+        /// The point, in words.
+        at: String,
+        /// The smallest eigenvalue there.
+        min_eigenvalue: f64,
+    },
+    /// Positive definiteness could not be proved at a vertex of the lifted box.
+    #[error("inertia of robot `{robot}` could not be proved positive definite: vertex {vertex} has eigenvalue {min_eigenvalue:.6e}")]
+    #[diagnostic(
+        code(sync::model::inertia_unproved),
+        severity(Warning),
+        help("no sampled real point is a counterexample; the lifted box may be too conservative: narrow the intervals")
+    )]
+    PositiveDefiniteUnproved {
+        /// The robot.
+        #[label("this robot's box")]
+        span: Span,
+        /// The robot's name.
+        robot: String,
+        /// The vertex.
+        vertex: usize,
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// The vertex set could not be built (for example too many vertices).
+    #[error("cannot build the vertex set of robot `{robot}`: {detail}")]
+    #[diagnostic(
+        code(sync::model::polytope),
+        help("fewer uncertain parameters or joint limits shrink the vertex set; see `syncc vertices`")
+    )]
+    Polytope {
+        /// The robot.
+        #[label("this robot")]
+        span: Span,
+        /// The robot's name.
+        robot: String,
+        /// What failed.
+        detail: String,
+    },
+    /// Symbolic manipulation failed (a bug or an unsupported construct).
+    #[error("cannot compile model `{model}`: {detail}")]
+    #[diagnostic(
+        code(sync::model::symbolic),
+        help("simplify the model's expressions; if the model is valid this is a bug in syncc")
+    )]
+    Symbolic {
+        /// The model.
+        model: String,
+        /// What failed.
+        detail: String,
+    },
+    /// `noise(...)` reached a model (the checker forbids this).
+    #[error("internal error: noise in a model expression")]
+    #[diagnostic(code(sync::model::internal), help("this is a bug in syncc; please report it"))]
+    NoiseInModel,
+}
+
+impl ModelError {
+    /// The main span, if the error has one.
+    pub fn span(&self) -> Option<Span> {
+        match self {
+            ModelError::SkewSymmetry { span, .. }
+            | ModelError::NotPositiveDefinite { span, .. }
+            | ModelError::PositiveDefiniteUnproved { span, .. }
+            | ModelError::Polytope { span, .. } => Some(*span),
+            ModelError::Symbolic { .. } | ModelError::NoiseInModel => None,
+        }
+    }
+
+    /// True for warnings.
+    pub fn is_warning(&self) -> bool {
+        matches!(self, ModelError::PositiveDefiniteUnproved { .. })
+    }
+}
