@@ -413,6 +413,18 @@ impl ExprPool {
         if c == 0.0 {
             return self.zero();
         }
+        // distribute a number over a sum with a constant term:
+        // c * (c1 + x) = c c1 + c x (numbers collect, as in c1 + (c2 + x))
+        if c != 1.0 {
+            if let Node::Add(p, x) = self.node(core) {
+                if let Some(c1) = self.as_const(p) {
+                    let k = self.constant(c * c1);
+                    let cc = self.constant(c);
+                    let cx = self.mul(cc, x);
+                    return self.add(k, cx);
+                }
+            }
+        }
         let (c2, r2) = self.split_coef(core);
         self.scale(c * c2, r2)
     }
