@@ -377,7 +377,7 @@ fn base_atom(
             if !r.is_bounded() {
                 return Err(PolytopeError::AtomRange {
                     atom: text,
-                    reason: format!("the range {} is unbounded", fmt_iv(r)),
+                    reason: format!("the range {}", fmt_iv(r)),
                 });
             }
             (

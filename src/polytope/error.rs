@@ -51,7 +51,7 @@ pub enum PolytopeError {
         joint: usize,
     },
     /// An atom's range could not be enclosed.
-    #[error("no bounded range for atom {atom}: {reason}")]
+    #[error("atom {atom} has no bounded range: expected a finite enclosure, found {reason}")]
     #[diagnostic(
         code(sync::polytope::atom_range),
         help("tighten the parameter intervals or joint limits so that the subterm stays bounded")
