@@ -25,6 +25,7 @@ pub mod diag;
 pub mod lapack_provider;
 pub mod lmi;
 pub mod models;
+pub mod pipeline;
 pub mod polytope;
 pub mod simulate;
 pub mod source;

@@ -52,25 +52,29 @@ impl SymbolicModel {
         let n = model.joints.len();
         let mut pool = ExprPool::new();
         let mut lowering = Lowering::default();
-        let mut matrix = |pool: &mut ExprPool, rows: &[Vec<ir::Expr>]| -> Result<SymMatrix, ModelError> {
-            let rows = rows
-                .iter()
-                .map(|r| r.iter().map(|e| lowering.lower(pool, e)).collect::<Result<Vec<_>, _>>())
-                .collect::<Result<Vec<_>, _>>()?;
-            SymMatrix::from_rows(rows).map_err(|e| ModelError::Symbolic {
-                model: model.name.clone(),
-                detail: e.to_string(),
-            })
-        };
+        let mut matrix =
+            |pool: &mut ExprPool, rows: &[Vec<ir::Expr>]| -> Result<SymMatrix, ModelError> {
+                let rows = rows
+                    .iter()
+                    .map(|r| {
+                        r.iter()
+                            .map(|e| lowering.lower(pool, e))
+                            .collect::<Result<Vec<_>, _>>()
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                SymMatrix::from_rows(rows).map_err(|e| ModelError::Symbolic {
+                    model: model.name.clone(),
+                    detail: e.to_string(),
+                })
+            };
         let inertia = matrix(&mut pool, &model.inertia)?;
         let coriolis = match &model.coriolis {
             ir::Coriolis::Explicit { entries, .. } => matrix(&mut pool, entries)?,
-            ir::Coriolis::Auto(_) => symbolic::christoffel_coriolis(&mut pool, &inertia, n).map_err(|e| {
-                ModelError::Symbolic {
+            ir::Coriolis::Auto(_) => symbolic::christoffel_coriolis(&mut pool, &inertia, n)
+                .map_err(|e| ModelError::Symbolic {
                     model: model.name.clone(),
                     detail: e.to_string(),
-                }
-            })?,
+                })?,
         };
         let mut lowering = Lowering::default();
         let gravity = match &model.gravity {
@@ -99,7 +103,8 @@ impl SymbolicModel {
     pub fn compile(&self, values: &[f64], model: &str) -> Result<CompiledManipulator, ModelError> {
         let mut pool = self.pool.clone();
         let bound: Vec<Option<f64>> = values.iter().map(|v| Some(*v)).collect();
-        let mut outputs: Vec<ExprId> = Vec::with_capacity(2 * self.joints * self.joints + self.joints);
+        let mut outputs: Vec<ExprId> =
+            Vec::with_capacity(2 * self.joints * self.joints + self.joints);
         for m in [&self.inertia, &self.coriolis] {
             for &e in m.entries() {
                 outputs.push(pool.bind_params(e, &bound));
@@ -140,7 +145,10 @@ impl Lowering {
                 let a = self.lower(pool, a)?;
                 pool.neg(a)
             }
-            ExprNode::Add(a, b) | ExprNode::Sub(a, b) | ExprNode::Mul(a, b) | ExprNode::Div(a, b) => {
+            ExprNode::Add(a, b)
+            | ExprNode::Sub(a, b)
+            | ExprNode::Mul(a, b)
+            | ExprNode::Div(a, b) => {
                 let (x, y) = (self.lower(pool, a)?, self.lower(pool, b)?);
                 match &**expr {
                     ExprNode::Add(..) => pool.add(x, y),
@@ -152,7 +160,9 @@ impl Lowering {
             ExprNode::Pow(a, b) => {
                 let base = self.lower(pool, a)?;
                 match **b {
-                    ExprNode::Const(e) if e.fract() == 0.0 && e.abs() <= 64.0 => pool.powi(base, e as i32),
+                    ExprNode::Const(e) if e.fract() == 0.0 && e.abs() <= 64.0 => {
+                        pool.powi(base, e as i32)
+                    }
                     _ => {
                         let exponent = self.lower(pool, b)?;
                         pool.powf(base, exponent)
@@ -208,7 +218,11 @@ pub fn uncertainty_box(robot: &ir::Robot) -> UncertaintyBox {
                 None => ParamRange::Certain(p.estimate),
             })
             .collect(),
-        joint_limits: robot.limits.iter().map(|l| l.map(|(lo, hi)| Interval::new(lo, hi))).collect(),
+        joint_limits: robot
+            .limits
+            .iter()
+            .map(|l| l.map(|(lo, hi)| Interval::new(lo, hi)))
+            .collect(),
     }
 }
 
@@ -220,11 +234,24 @@ pub fn check_robot(sym: &SymbolicModel, model: &ir::Model, robot: &ir::Robot) ->
     let ubox = uncertainty_box(robot);
     let mut pool = sym.pool.clone();
     let sbox = ubox.sample_box(2.0);
-    match symbolic::check_skew_symmetry(&mut pool, &sym.inertia, &sym.coriolis, &sbox, &symbolic::CheckOptions::default()) {
+    match symbolic::check_skew_symmetry(
+        &mut pool,
+        &sym.inertia,
+        &sym.coriolis,
+        &sbox,
+        &symbolic::CheckOptions::default(),
+    ) {
         Ok(symbolic::SkewCheck::Holds { .. }) => {}
-        Ok(symbolic::SkewCheck::Fails { row, col, residual, witness }) => {
+        Ok(symbolic::SkewCheck::Fails {
+            row,
+            col,
+            residual,
+            witness,
+        }) => {
             let span = match &model.coriolis {
-                ir::Coriolis::Explicit { spans, .. } => spans.get(row).and_then(|r| r.get(col)).copied(),
+                ir::Coriolis::Explicit { spans, .. } => {
+                    spans.get(row).and_then(|r| r.get(col)).copied()
+                }
                 ir::Coriolis::Auto(span) => Some(*span),
             };
             problems.push(ModelError::SkewSymmetry {
@@ -241,9 +268,17 @@ pub fn check_robot(sym: &SymbolicModel, model: &ir::Model, robot: &ir::Robot) ->
             detail: e.to_string(),
         }),
     }
-    match polytope::check_positive_definite(&sym.pool, &sym.inertia, &ubox, &polytope::PdOptions::default()) {
+    match polytope::check_positive_definite(
+        &sym.pool,
+        &sym.inertia,
+        &ubox,
+        &polytope::PdOptions::default(),
+    ) {
         Ok(polytope::PdCheck::PositiveDefinite { .. }) => {}
-        Ok(polytope::PdCheck::NotPositiveDefinite { point, min_eigenvalue }) => {
+        Ok(polytope::PdCheck::NotPositiveDefinite {
+            point,
+            min_eigenvalue,
+        }) => {
             problems.push(ModelError::NotPositiveDefinite {
                 span: robot.span,
                 robot: robot.name.clone(),
@@ -252,7 +287,11 @@ pub fn check_robot(sym: &SymbolicModel, model: &ir::Model, robot: &ir::Robot) ->
                 min_eigenvalue,
             });
         }
-        Ok(polytope::PdCheck::Inconclusive { vertex, min_eigenvalue, .. }) => {
+        Ok(polytope::PdCheck::Inconclusive {
+            vertex,
+            min_eigenvalue,
+            ..
+        }) => {
             problems.push(ModelError::PositiveDefiniteUnproved {
                 span: robot.span,
                 robot: robot.name.clone(),
@@ -276,17 +315,29 @@ fn describe_point(model: &ir::Model, params: &[f64], q: &[f64]) -> String {
         .zip(params)
         .map(|(p, v)| format!("{} = {v:.4}", p.name))
         .collect();
-    parts.extend(model.joints.iter().zip(q).map(|(j, v)| format!("{j} = {:.2} deg", v.to_degrees())));
+    parts.extend(
+        model
+            .joints
+            .iter()
+            .zip(q)
+            .map(|(j, v)| format!("{j} = {:.2} deg", v.to_degrees())),
+    );
     parts.join(", ")
 }
 
 /// The sound vertex set of eq. 20 for one robot.
-pub fn robot_polytope(sym: &SymbolicModel, robot: &ir::Robot, options: &PolytopeOptions) -> Result<Polytope, ModelError> {
-    polytope::build_polytope(&sym.pool, &sym.inertia, &uncertainty_box(robot), options).map_err(|e| ModelError::Polytope {
-        span: robot.span,
-        robot: robot.name.clone(),
-        detail: e.to_string(),
-    })
+pub fn robot_polytope(
+    sym: &SymbolicModel,
+    robot: &ir::Robot,
+    options: &PolytopeOptions,
+) -> Result<Polytope, ModelError> {
+    polytope::build_polytope(&sym.pool, &sym.inertia, &uncertainty_box(robot), options).map_err(
+        |e| ModelError::Polytope {
+            span: robot.span,
+            robot: robot.name.clone(),
+            detail: e.to_string(),
+        },
+    )
 }
 
 /// The LMI stage's input for one robot (Theorem 2 with its degree N_i).
@@ -298,11 +349,25 @@ pub fn lmi_input(robot: &ir::Robot, degree: usize, polytope: &Polytope) -> Robot
         .enumerate()
         .map(|(index, v)| VertexInput {
             index,
-            atom_values: polytope.atoms.iter().map(|a| a.name.clone()).zip(v.atom_values.iter().copied()).collect(),
+            atom_values: polytope
+                .atoms
+                .iter()
+                .map(|a| a.name.clone())
+                .zip(v.atom_values.iter().copied())
+                .collect(),
             d: v.matrix.clone(),
         })
         .collect();
-    let mut input = RobotLmiInput::new(robot.name.clone(), c.gamma, c.k.clone(), c.h1.clone(), c.h2.clone(), c.j.clone(), degree, vertices);
+    let mut input = RobotLmiInput::new(
+        robot.name.clone(),
+        c.gamma,
+        c.k.clone(),
+        c.h1.clone(),
+        c.h2.clone(),
+        c.j.clone(),
+        degree,
+        vertices,
+    );
     input.margin = c.margin;
     input.objective = match c.objective {
         ir::Objective::Feasible => crate::lmi::Objective::Feasible,
@@ -316,10 +381,17 @@ pub fn lmi_input(robot: &ir::Robot, degree: usize, polytope: &Polytope) -> Robot
 
 /// The simulator's network for a checked scenario, with synchronising
 /// gains `ks` (one per robot).
-pub fn network(scenario: &ir::Scenario, symbolic: &[SymbolicModel], ks: &[DMatrix<f64>]) -> Result<Network, ModelError> {
+pub fn network(
+    scenario: &ir::Scenario,
+    symbolic: &[SymbolicModel],
+    ks: &[DMatrix<f64>],
+) -> Result<Network, ModelError> {
     let mut robots = Vec::with_capacity(scenario.robots.len());
     for (i, robot) in scenario.robots.iter().enumerate() {
-        let model_name = scenario.models.get(robot.model).map_or("?", |m| m.name.as_str());
+        let model_name = scenario
+            .models
+            .get(robot.model)
+            .map_or("?", |m| m.name.as_str());
         let sym = symbolic.get(robot.model).ok_or(ModelError::NoiseInModel)?;
         let plant = sym.compile(&param_values(robot, true), model_name)?;
         let model = sym.compile(&param_values(robot, false), model_name)?;
@@ -338,7 +410,10 @@ pub fn network(scenario: &ir::Scenario, symbolic: &[SymbolicModel], ks: &[DMatri
             model: Arc::new(model),
             k: c.k.clone(),
             beta: c.beta.clone(),
-            ks: ks.get(i).cloned().unwrap_or_else(|| DMatrix::zeros(scenario.joints, scenario.joints)),
+            ks: ks
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| DMatrix::zeros(scenario.joints, scenario.joints)),
             h1: c.h1.clone(),
             h2: c.h2.clone(),
             j: c.j.clone(),
@@ -388,7 +463,10 @@ impl SharedTape {
     /// Evaluates with inputs written by `fill` and hands the outputs (NaN
     /// on failure, which the simulator reports as divergence) to `read`.
     fn with(&self, fill: impl FnOnce(&mut [f64]), read: impl FnOnce(&[f64])) {
-        let guard = self.slots[0].try_lock().or_else(|_| self.slots[1].try_lock()).ok();
+        let guard = self.slots[0]
+            .try_lock()
+            .or_else(|_| self.slots[1].try_lock())
+            .ok();
         let mut guard = match guard {
             Some(g) => g,
             None => match self.slots[0].lock() {
@@ -398,7 +476,11 @@ impl SharedTape {
         };
         let buffers = &mut *guard;
         fill(&mut buffers.inputs);
-        if self.tape.eval(&buffers.inputs, &mut buffers.scratch, &mut buffers.outputs).is_err() {
+        if self
+            .tape
+            .eval(&buffers.inputs, &mut buffers.scratch, &mut buffers.outputs)
+            .is_err()
+        {
             buffers.outputs.fill(f64::NAN);
         }
         read(&buffers.outputs);
@@ -427,7 +509,14 @@ impl Manipulator for CompiledManipulator {
         self.joints
     }
 
-    fn eval(&self, q: &[f64], dq: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>, c: &mut DVector<f64>) {
+    fn eval(
+        &self,
+        q: &[f64],
+        dq: &[f64],
+        a: &mut DMatrix<f64>,
+        b: &mut DMatrix<f64>,
+        c: &mut DVector<f64>,
+    ) {
         let n = self.joints;
         self.shared.with(
             |inputs| {
@@ -460,14 +549,18 @@ impl CompiledReference {
     pub fn new(reference: &[ir::Expr]) -> Result<Self, ModelError> {
         let mut pool = ExprPool::new();
         let mut lowering = Lowering::default();
-        let r: Vec<ExprId> = reference.iter().map(|e| lowering.lower(&mut pool, e)).collect::<Result<_, _>>()?;
+        let r: Vec<ExprId> = reference
+            .iter()
+            .map(|e| lowering.lower(&mut pool, e))
+            .collect::<Result<_, _>>()?;
         let dr: Vec<ExprId> = r.iter().map(|&e| pool.diff(e, Var::Time)).collect();
         let ddr: Vec<ExprId> = dr.iter().map(|&e| pool.diff(e, Var::Time)).collect();
         let outputs: Vec<ExprId> = r.iter().chain(&dr).chain(&ddr).copied().collect();
-        let tape = Tape::compile(&pool, &outputs, &[Var::Time]).map_err(|e| ModelError::Symbolic {
-            model: "reference".to_owned(),
-            detail: e.to_string(),
-        })?;
+        let tape =
+            Tape::compile(&pool, &outputs, &[Var::Time]).map_err(|e| ModelError::Symbolic {
+                model: "reference".to_owned(),
+                detail: e.to_string(),
+            })?;
         Ok(CompiledReference {
             shared: SharedTape::new(tape),
             joints: reference.len(),
@@ -515,7 +608,11 @@ fn eval_with_noise(expr: &ExprNode, t: f64, robot: u32, joint: usize) -> f64 {
     let go = |e: &ExprNode| eval_with_noise(e, t, robot, joint);
     match expr {
         ExprNode::Noise { sigma, hold, seed } => {
-            let k = if t <= 0.0 { 0 } else { (t / hold).floor() as u64 };
+            let k = if t <= 0.0 {
+                0
+            } else {
+                (t / hold).floor() as u64
+            };
             sigma * simulate::GaussianZoh::new(*seed, robot, Vec::new(), *hold).sample(joint, k)
         }
         ExprNode::Time => t,

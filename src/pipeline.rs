@@ -26,7 +26,10 @@ pub struct Prepared {
 
 /// Builds models, runs the model checks and builds every vertex set and
 /// LMI input; on failure returns every problem found.
-pub fn prepare(scenario: ir::Scenario, options: &PolytopeOptions) -> Result<Prepared, Vec<ModelError>> {
+pub fn prepare(
+    scenario: ir::Scenario,
+    options: &PolytopeOptions,
+) -> Result<Prepared, Vec<ModelError>> {
     let mut problems = Vec::new();
     let mut symbolic = Vec::with_capacity(scenario.models.len());
     for model in &scenario.models {
@@ -81,7 +84,9 @@ pub fn gains(solutions: &[Result<RobotSolution, lmi::LmiError>]) -> Vec<Option<D
 /// The simulator's settings for a scenario.
 pub fn sim_config(simulation: &ir::Simulation, every: usize) -> SimConfig {
     let method = match simulation.method {
-        ir::Method::Rk4 => simulate::Method::Rk4 { dt: simulation.step },
+        ir::Method::Rk4 => simulate::Method::Rk4 {
+            dt: simulation.step,
+        },
         ir::Method::Dopri5 => simulate::Method::Dp5 {
             output_dt: simulation.step,
             options: Dp5Options {
@@ -109,7 +114,8 @@ pub fn simulate(
     sink: Option<&mut dyn TrajectorySink>,
     progress: Option<&(dyn Fn(f64) + Sync)>,
 ) -> Result<Comparison, PipelineError> {
-    let network = models::network(&prepared.scenario, &prepared.symbolic, ks).map_err(PipelineError::Model)?;
+    let network = models::network(&prepared.scenario, &prepared.symbolic, ks)
+        .map_err(PipelineError::Model)?;
     simulate::compare(&network, config, sink, progress).map_err(PipelineError::Simulate)
 }
 

@@ -95,7 +95,10 @@ pub enum ModelError {
     },
     /// `noise(...)` reached a model (the checker forbids this).
     #[error("internal error: noise in a model expression")]
-    #[diagnostic(code(sync::model::internal), help("this is a bug in syncc; please report it"))]
+    #[diagnostic(
+        code(sync::model::internal),
+        help("this is a bug in syncc; please report it")
+    )]
     NoiseInModel,
 }
 

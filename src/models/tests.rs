@@ -6,7 +6,11 @@ use crate::check::check_text;
 use crate::source::MemoryFiles;
 
 fn paper() -> ir::Scenario {
-    let (_, result) = check_text("paper.sync", include_str!("../../examples/paper.sync"), &MemoryFiles::default());
+    let (_, result) = check_text(
+        "paper.sync",
+        include_str!("../../examples/paper.sync"),
+        &MemoryFiles::default(),
+    );
     match result {
         Ok(checked) => checked.scenario.expect("the example has a scenario"),
         Err(e) => panic!("paper example does not check: {e:?}"),
@@ -18,10 +22,20 @@ fn compiled_planar2_matches_the_hand_written_model() {
     let scenario = paper();
     let sym = SymbolicModel::lower(&scenario.models[0]).expect("planar2 lowers");
     let robot = &scenario.robots[0];
-    let compiled = sym.compile(&param_values(robot, true), "Planar2").expect("compiles");
+    let compiled = sym
+        .compile(&param_values(robot, true), "Planar2")
+        .expect("compiles");
     let reference = crate::simulate::Planar2::new(11.0, 11.0, 0.45, 0.45, 0.3, 0.3, 9.8);
-    let (mut a1, mut b1, mut c1) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2), DVector::zeros(2));
-    let (mut a2, mut b2, mut c2) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2), DVector::zeros(2));
+    let (mut a1, mut b1, mut c1) = (
+        DMatrix::zeros(2, 2),
+        DMatrix::zeros(2, 2),
+        DVector::zeros(2),
+    );
+    let (mut a2, mut b2, mut c2) = (
+        DMatrix::zeros(2, 2),
+        DMatrix::zeros(2, 2),
+        DVector::zeros(2),
+    );
     for k in 0..50 {
         let x = k as f64 * 0.37;
         let q = [x.sin() * 3.0, (1.3 * x).cos() * 3.0];
@@ -48,14 +62,19 @@ fn stdlib_models_pass_the_model_checks_for_the_examples() {
 fn wrong_coriolis_sign_breaks_skew_symmetry() {
     let source = include_str!("../../examples/paper.sync").replace(
         "use std::planar2::Planar2",
-        &include_str!("../../stdlib/planar2.sync").replace("[h * q1', 0 kg m^2/s]", "[-h * q1', 0 kg m^2/s]"),
+        &include_str!("../../stdlib/planar2.sync")
+            .replace("[h * q1', 0 kg m^2/s]", "[-h * q1', 0 kg m^2/s]"),
     );
     let (_, result) = check_text("paper.sync", &source, &MemoryFiles::default());
     let scenario = result.ok().and_then(|c| c.scenario).expect("checks");
     let sym = SymbolicModel::lower(&scenario.models[0]).expect("lowers");
     let problems = check_robot(&sym, &scenario.models[0], &scenario.robots[0]);
     assert!(
-        problems.iter().any(|p| matches!(p, ModelError::SkewSymmetry { i: 1, j: 2, .. } | ModelError::SkewSymmetry { i: 2, j: 1, .. })),
+        problems.iter().any(|p| matches!(
+            p,
+            ModelError::SkewSymmetry { i: 1, j: 2, .. }
+                | ModelError::SkewSymmetry { i: 2, j: 1, .. }
+        )),
         "{problems:?}"
     );
 }
