@@ -51,6 +51,10 @@ impl SymbolicModel {
     pub fn lower(model: &ir::Model) -> Result<SymbolicModel, ModelError> {
         let n = model.joints.len();
         let mut pool = ExprPool::new();
+        // Registered in declaration order, so that name i is parameter i.
+        for param in &model.params {
+            pool.param_named(&param.name);
+        }
         let mut lowering = Lowering::default();
         let mut matrix =
             |pool: &mut ExprPool, rows: &[Vec<ir::Expr>]| -> Result<SymMatrix, ModelError> {

@@ -240,8 +240,9 @@ pub fn gains_or_exit(
     for (i, g) in gains.iter().enumerate() {
         if g.is_none() {
             missing.push(prepared.scenario.robots[i].name.clone());
-            if let Err(e) = &solutions[i] {
-                eprint!("{}", render_lmi_error(e, options));
+            match &solutions[i] {
+                Err(e) => eprint!("{}", render_lmi_error(e, options)),
+                Ok(s) => eprint!("{}", s.to_text()),
             }
         }
     }
