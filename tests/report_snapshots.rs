@@ -5,17 +5,34 @@
 use std::process::Command;
 
 fn run_report(example: &str) -> String {
-    let stem = std::path::Path::new(example).file_stem().and_then(|s| s.to_str()).unwrap_or("x");
+    let stem = std::path::Path::new(example)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("x");
     let dir = std::env::temp_dir().join(format!("syncc-report-{stem}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_syncc"))
-        .args(["run", example, "-o", dir.to_str().unwrap_or_default(), "--quiet"])
+        .args([
+            "run",
+            example,
+            "-o",
+            dir.to_str().unwrap_or_default(),
+            "--quiet",
+        ])
         .output()
         .unwrap_or_else(|e| panic!("cannot run syncc: {e}"));
-    assert!(matches!(out.status.code(), Some(0 | 2)), "{}", String::from_utf8_lossy(&out.stderr));
-    let report = std::fs::read_to_string(dir.join("report.md")).unwrap_or_else(|e| panic!("no report.md: {e}"));
+    assert!(
+        matches!(out.status.code(), Some(0 | 2)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(dir.join("report.md"))
+        .unwrap_or_else(|e| panic!("no report.md: {e}"));
     let _ = std::fs::remove_dir_all(&dir);
-    format!("$ syncc run {example}\n{}\n----- report.md\n{report}", String::from_utf8_lossy(&out.stdout))
+    format!(
+        "$ syncc run {example}\n{}\n----- report.md\n{report}",
+        String::from_utf8_lossy(&out.stdout)
+    )
 }
 
 #[test]
