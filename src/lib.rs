@@ -9,10 +9,15 @@
 //! |---|---|---|---|
 //! | parse | [`syntax`] | source text | pest pairs, lowered to [`syntax::ast::File`] |
 //! | check | [`check`] | [`syntax::ast::File`]s + stdlib | [`check::ir::Scenario`] (resolved, unit-checked) |
-//! | symbolic | [`symbolic`] | model expressions | hash-consed DAG and evaluation tapes |
-//! | polytope | [`polytope`] | inertia matrix + parameter box | vertex matrices `D_v` |
-//! | lmi | [`lmi`] | weights, degree, vertices | [`lmi::LmiProgram`], solution and certificate |
-//! | simulate | [`simulate`] | compiled models, gains, graph | trajectories and metrics |
+//! | models | [`models`] | [`check::ir::Model`] | [`models::SymbolicModel`], compiled tapes, model checks |
+//! | symbolic | [`symbolic`] | expressions | hash-consed DAG, derivatives, intervals, evaluation tapes |
+//! | polytope | [`polytope`] | inertia matrix + uncertainty box | [`polytope::Polytope`]: the sound vertex set of eq. 20 |
+//! | lmi | [`lmi`] | [`lmi::RobotLmiInput`] | [`lmi::LmiProgram`], [`lmi::RobotSolution`] with its certificate |
+//! | simulate | [`simulate`] | [`simulate::Network`] | [`simulate::Comparison`]: both closed loops' metrics |
+//!
+//! [`pipeline`] joins the stages after the check for the CLI's subcommands;
+//! [`diag`] renders every stage's diagnostics; [`lapack_provider`] supplies
+//! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust.
 //!
 //! The library does no I/O: files reach it through [`source::SourceLoader`],
 //! and only the binary's CLI module touches the file system, the terminal and

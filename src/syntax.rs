@@ -3,7 +3,7 @@
 //! The grammar lives in `grammar/sync.pest`. [`parse`] guards the parser
 //! against inputs that would exhaust the stack or take unbounded time (size,
 //! bracket nesting, pest's call limit), runs pest, and hands the pairs to
-//! [`lower`], the one module that walks pest pairs.
+//! `lower`, the one module that walks pest pairs.
 
 pub mod ast;
 mod error;

@@ -806,10 +806,10 @@ pub enum CheckError {
         help("the inertia matrix of eq. 1 is symmetric: make A[{i},{j}] and A[{j},{i}] the same expression")
     )]
     AsymmetricInertia {
-        /// A[i,j].
+        /// The entry `A[i,j]`.
         #[label("A[{i},{j}]")]
         span: Span,
-        /// A[j,i].
+        /// The entry `A[j,i]`.
         #[label("A[{j},{i}]")]
         other: Span,
         /// The model.
