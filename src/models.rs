@@ -4,9 +4,9 @@
 //! - [`SymbolicModel::lower`]: a checked [`ir::Model`] into an [`ExprPool`],
 //!   with `coriolis = auto` derived by Christoffel symbols and `gravity =
 //!   auto` from the potential;
-//! - [`check_robot`]: the model checks that need algebra, per robot over its
-//!   uncertainty box (skew symmetry of `A'/2 - B`, positive definiteness of
-//!   the inertia), as diagnostics pointing at the model's source;
+//! - [`check_skew_symmetry`] (once per model) and [`check_robot`] (the
+//!   inertia's positive definiteness over each robot's box): the model checks
+//!   that need algebra, as diagnostics pointing at the model's source;
 //! - [`robot_polytope`] and [`lmi_input`]: the vertex set of eq. 20 and the
 //!   plain-number input of the LMI stage;
 //! - [`network`]: the simulator's network, with the plant and the controller's
@@ -230,14 +230,16 @@ pub fn uncertainty_box(robot: &ir::Robot) -> UncertaintyBox {
     }
 }
 
-/// The model checks that need algebra, for one robot over its box: the
-/// skew symmetry of `A'/2 - B` (NOTES §1) and the positive definiteness of
-/// the inertia over the box and every joint angle.
-pub fn check_robot(sym: &SymbolicModel, model: &ir::Model, robot: &ir::Robot) -> Vec<ModelError> {
-    let mut problems = Vec::new();
-    let ubox = uncertainty_box(robot);
+/// The skew symmetry of `A'/2 - B` (NOTES §1): an identity in the joint
+/// variables that must hold for every parameter value; it is checked once per
+/// model, sampling parameters over `robot`'s box.
+pub fn check_skew_symmetry(
+    sym: &SymbolicModel,
+    model: &ir::Model,
+    robot: &ir::Robot,
+) -> Option<ModelError> {
     let mut pool = sym.pool.clone();
-    let sbox = ubox.sample_box(2.0);
+    let sbox = uncertainty_box(robot).sample_box(2.0);
     match symbolic::check_skew_symmetry(
         &mut pool,
         &sym.inertia,
@@ -245,71 +247,78 @@ pub fn check_robot(sym: &SymbolicModel, model: &ir::Model, robot: &ir::Robot) ->
         &sbox,
         &symbolic::CheckOptions::default(),
     ) {
-        Ok(symbolic::SkewCheck::Holds { .. }) => {}
+        Ok(symbolic::SkewCheck::Holds { .. }) => None,
         Ok(symbolic::SkewCheck::Fails {
             row,
             col,
             residual,
             witness,
         }) => {
-            let span = match &model.coriolis {
+            let entry = |i: usize, j: usize| match &model.coriolis {
                 ir::Coriolis::Explicit { spans, .. } => {
-                    spans.get(row).and_then(|r| r.get(col)).copied()
+                    spans.get(i).and_then(|r| r.get(j)).copied()
                 }
                 ir::Coriolis::Auto(span) => Some(*span),
             };
-            problems.push(ModelError::SkewSymmetry {
-                span: span.unwrap_or(model.span),
+            let span = entry(row, col).unwrap_or(model.span);
+            Some(ModelError::SkewSymmetry {
+                span,
+                other: entry(col, row).unwrap_or(span),
                 model: model.name.clone(),
                 i: row + 1,
                 j: col + 1,
                 residual,
                 value: witness.residual,
-            });
+            })
         }
-        Err(e) => problems.push(ModelError::Symbolic {
+        Err(e) => Some(ModelError::Symbolic {
             model: model.name.clone(),
             detail: e.to_string(),
         }),
     }
+}
+
+/// The positive definiteness of the inertia over one robot's uncertainty
+/// box and every joint angle (within its limits).
+pub fn check_robot(
+    sym: &SymbolicModel,
+    model: &ir::Model,
+    robot: &ir::Robot,
+) -> Option<ModelError> {
+    let ubox = uncertainty_box(robot);
     match polytope::check_positive_definite(
         &sym.pool,
         &sym.inertia,
         &ubox,
         &polytope::PdOptions::default(),
     ) {
-        Ok(polytope::PdCheck::PositiveDefinite { .. }) => {}
+        Ok(polytope::PdCheck::PositiveDefinite { .. }) => None,
         Ok(polytope::PdCheck::NotPositiveDefinite {
             point,
             min_eigenvalue,
-        }) => {
-            problems.push(ModelError::NotPositiveDefinite {
-                span: robot.span,
-                robot: robot.name.clone(),
-                model: model.name.clone(),
-                at: describe_point(model, &point.params, &point.q),
-                min_eigenvalue,
-            });
-        }
+        }) => Some(ModelError::NotPositiveDefinite {
+            span: robot.span,
+            robot: robot.name.clone(),
+            model: model.name.clone(),
+            at: describe_point(model, &point.params, &point.q),
+            min_eigenvalue,
+        }),
         Ok(polytope::PdCheck::Inconclusive {
             vertex,
             min_eigenvalue,
             ..
-        }) => {
-            problems.push(ModelError::PositiveDefiniteUnproved {
-                span: robot.span,
-                robot: robot.name.clone(),
-                vertex,
-                min_eigenvalue,
-            });
-        }
-        Err(e) => problems.push(ModelError::Polytope {
+        }) => Some(ModelError::PositiveDefiniteUnproved {
+            span: robot.span,
+            robot: robot.name.clone(),
+            vertex,
+            min_eigenvalue,
+        }),
+        Err(e) => Some(ModelError::Polytope {
             span: robot.span,
             robot: robot.name.clone(),
             detail: e.to_string(),
         }),
     }
-    problems
 }
 
 fn describe_point(model: &ir::Model, params: &[f64], q: &[f64]) -> String {

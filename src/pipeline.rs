@@ -43,6 +43,11 @@ pub fn prepare(
     }
     let mut polytopes = Vec::with_capacity(scenario.robots.len());
     let mut inputs = Vec::with_capacity(scenario.robots.len());
+    for (index, (sym, model)) in symbolic.iter().zip(&scenario.models).enumerate() {
+        if let Some(first_user) = scenario.robots.iter().find(|r| r.model == index) {
+            problems.extend(models::check_skew_symmetry(sym, model, first_user));
+        }
+    }
     for (i, robot) in scenario.robots.iter().enumerate() {
         let (sym, model) = (&symbolic[robot.model], &scenario.models[robot.model]);
         problems.extend(models::check_robot(sym, model, robot));

@@ -16,8 +16,11 @@ pub enum ModelError {
     )]
     SkewSymmetry {
         /// The Coriolis entry (or the `auto`).
-        #[label("this entry: residual {residual}")]
+        #[label("B[{i},{j}]: residual {residual}")]
         span: Span,
+        /// The mirrored entry.
+        #[label("B[{j},{i}]")]
+        other: Span,
         /// The model.
         model: String,
         /// Row (1-based).

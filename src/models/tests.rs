@@ -53,8 +53,8 @@ fn stdlib_models_pass_the_model_checks_for_the_examples() {
     let scenario = paper();
     let sym = SymbolicModel::lower(&scenario.models[0]).expect("planar2 lowers");
     for robot in &scenario.robots {
-        let problems = check_robot(&sym, &scenario.models[0], robot);
-        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(check_skew_symmetry(&sym, &scenario.models[0], robot), None);
+        assert_eq!(check_robot(&sym, &scenario.models[0], robot), None);
     }
 }
 
