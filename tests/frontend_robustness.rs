@@ -1,0 +1,784 @@
+//! Robustness of the front end (`syncc::check::check_text`): no input makes
+//! it panic or overflow the stack, and every failure is a clean diagnostic —
+//! a `sync::` code, a span inside the file it names, labels inside that file,
+//! and a report that renders.
+//!
+//! Property tests feed it random bytes, token soup, mutations of the paper
+//! example and the standard library, and structurally generated scenarios;
+//! deterministic tests cover the extremes (deep nesting, long chains, size
+//! limits, odd encodings) on a thread with a 2 MiB stack, the default for
+//! test threads, so that the library itself is shown safe without the
+//! binary's large worker stack. The last tests run the built binary.
+//!
+//! Tests whose comment starts with `BUG:` document a defect found here: they
+//! assert what holds today at a size that passes, and the comment gives the
+//! input that fails.
+
+use miette::Diagnostic;
+use proptest::prelude::*;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::process::Command;
+use syncc::check::{check_text, summary, FrontendError};
+use syncc::diag::{render, RenderOptions};
+use syncc::source::{MemoryFiles, SourceMap};
+use syncc::span::{SourceId, Span};
+use syncc::syntax::MAX_SOURCE_BYTES;
+
+const PAPER: &str = include_str!("../examples/paper.sync");
+const PLANAR2: &str = include_str!("../stdlib/planar2.sync");
+
+/// The stack size of a default test thread; the library must be safe on it.
+const SMALL_STACK: usize = 2 * 1024 * 1024;
+
+// ------------------------------------------------------------ harness --
+
+/// What a check produced, once every robustness invariant held.
+#[derive(Debug)]
+enum Outcome {
+    /// The file checked; the summary `syncc check` prints, and the codes of
+    /// the warnings.
+    Checked { summary: String, warnings: Vec<String> },
+    /// The file has errors: every code, in report order.
+    Failed { codes: Vec<String> },
+}
+
+impl Outcome {
+    fn codes(&self) -> &[String] {
+        match self {
+            Outcome::Checked { warnings, .. } => warnings,
+            Outcome::Failed { codes } => codes,
+        }
+    }
+
+    fn has(&self, code: &str) -> bool {
+        self.codes().iter().any(|c| c == code)
+    }
+}
+
+/// A short, printable excerpt of an input for failure messages.
+fn excerpt(text: &str) -> String {
+    let mut end = text.len().min(2000);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let more = if end < text.len() { " ...(truncated)" } else { "" };
+    format!("{:?}{more} ({} bytes)", &text[..end], text.len())
+}
+
+/// Checks that `span` lies inside its file and on character boundaries.
+fn span_in_file(span: Span, sources: &SourceMap, what: &str) -> Result<(), String> {
+    let file = sources
+        .get(span.source)
+        .ok_or_else(|| format!("{what} points into unknown file {:?}", span.source))?;
+    let (start, end) = (span.start as usize, span.end as usize);
+    if start > end || end > file.text.len() {
+        return Err(format!(
+            "{what} {start}..{end} is outside `{}` ({} bytes)",
+            file.name,
+            file.text.len()
+        ));
+    }
+    if !file.text.is_char_boundary(start) || !file.text.is_char_boundary(end) {
+        return Err(format!("{what} {start}..{end} splits a character of `{}`", file.name));
+    }
+    Ok(())
+}
+
+/// Checks one problem's code, main span and labels; returns its code.
+fn verify_problem(problem: &FrontendError, sources: &SourceMap, root_len: usize) -> Result<String, String> {
+    let code = problem
+        .code()
+        .map(|c| c.to_string())
+        .ok_or_else(|| format!("problem without a code: {problem:?}"))?;
+    if !code.starts_with("sync::") {
+        return Err(format!("code `{code}` does not start with `sync::`: {problem:?}"));
+    }
+    if code == "sync::syntax::internal" {
+        return Err(format!("the lowering met a parse tree it did not expect: {problem:?}"));
+    }
+    let span = problem.span();
+    span_in_file(span, sources, &format!("span of `{code}`"))?;
+    if span.source == SourceId(0) && span.end as usize > root_len {
+        return Err(format!("span of `{code}` ends at {} past the root's {root_len} bytes", span.end));
+    }
+    // Labels carry no file of their own: miette shows them in the file of
+    // the main span, so they must lie inside that file.
+    let file_len = sources.get(span.source).map_or(0, |f| f.text.len());
+    for label in problem.labels().into_iter().flatten() {
+        let end = label.offset() + label.len();
+        if end > file_len {
+            return Err(format!(
+                "label {:?} of `{code}` at {}..{end} is outside its file ({file_len} bytes): {problem:?}",
+                label.label(),
+                label.offset()
+            ));
+        }
+    }
+    Ok(code)
+}
+
+/// Renders `problems` as `syncc check` does and checks the report.
+fn verify_render(problems: &[FrontendError], sources: &SourceMap, codes: &[String]) -> Result<(), String> {
+    let items: Vec<(&dyn Diagnostic, Span)> = problems.iter().map(|p| (p as &dyn Diagnostic, p.span())).collect();
+    let rendered = catch_unwind(AssertUnwindSafe(|| render(&items, sources, "case.sync", RenderOptions::default())))
+        .map_err(|_| "rendering the diagnostics panicked".to_owned())?;
+    if !rendered.contains("case.sync") {
+        return Err(format!("the report does not name the file:\n{rendered}"));
+    }
+    for code in codes {
+        if !rendered.contains(code.as_str()) {
+            return Err(format!("the report lacks `{code}`:\n{rendered}"));
+        }
+    }
+    if rendered.contains("Failed to read contents") {
+        return Err(format!("miette could not show a label:\n{rendered}"));
+    }
+    Ok(())
+}
+
+/// Checks `text` as `case.sync` and verifies every robustness invariant;
+/// `Err` says which one failed.
+fn examine(text: &str) -> Result<Outcome, String> {
+    let run = catch_unwind(AssertUnwindSafe(|| {
+        check_text("case.sync", text, &MemoryFiles::default())
+    }));
+    let (sources, result) = match run {
+        Ok(r) => r,
+        Err(payload) => {
+            let message = payload
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_default();
+            return Err(format!("check_text panicked: {message}"));
+        }
+    };
+    if sources.get(SourceId(0)).map(|f| f.text.as_str()) != Some(text) {
+        return Err("the root file is not SourceId(0) with the given text".to_owned());
+    }
+    match result {
+        Ok(checked) => {
+            let warnings = checked
+                .warnings
+                .iter()
+                .map(|w| {
+                    if !w.is_warning() {
+                        return Err(format!("an error among the warnings: {w:?}"));
+                    }
+                    verify_problem(w, &sources, text.len())
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            if !checked.warnings.is_empty() {
+                verify_render(&checked.warnings, &sources, &warnings)?;
+            }
+            let summary = catch_unwind(AssertUnwindSafe(|| summary(&checked, "case.sync")))
+                .map_err(|_| "rendering the summary panicked".to_owned())?;
+            if !summary.starts_with("checked ") || !summary.contains("case.sync") {
+                return Err(format!("odd summary:\n{summary}"));
+            }
+            Ok(Outcome::Checked { summary, warnings })
+        }
+        Err(problems) => {
+            if problems.is_empty() {
+                return Err("an error result without problems".to_owned());
+            }
+            if problems.iter().all(FrontendError::is_warning) {
+                return Err(format!("an error result with warnings only: {problems:?}"));
+            }
+            let codes = problems
+                .iter()
+                .map(|p| verify_problem(p, &sources, text.len()))
+                .collect::<Result<Vec<_>, _>>()?;
+            verify_render(&problems, &sources, &codes)?;
+            Ok(Outcome::Failed { codes })
+        }
+    }
+}
+
+/// [`examine`], failing the test with the input on any violation.
+fn must_examine(text: &str) -> Outcome {
+    match examine(text) {
+        Ok(outcome) => outcome,
+        Err(why) => panic!("{why}\ninput: {}", excerpt(text)),
+    }
+}
+
+/// Runs `f` on a fresh thread with a [`SMALL_STACK`] stack.
+fn on_small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    let handle = std::thread::Builder::new()
+        .stack_size(SMALL_STACK)
+        .spawn(f)
+        .expect("spawning the test thread");
+    match handle.join() {
+        Ok(value) => value,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// [`must_examine`] on a 2 MiB stack.
+fn examine_on_small_stack(text: String) -> Outcome {
+    on_small_stack(move || must_examine(&text))
+}
+
+// ------------------------------------------------------------- inputs --
+
+/// The language's tokens, and some that are not: the alphabet of the
+/// token-soup and insertion strategies.
+const TOKENS: &[&str] = &[
+    // keywords
+    "use", "model", "scenario", "robot", "joints", "param", "const", "let", "inertia", "coriolis",
+    "gravity", "potential", "graph", "controller", "reference", "disturbance", "simulate", "est",
+    "in", "limit", "auto", "fleet",
+    // names the checker knows, and others
+    "a", "b", "arm1", "arm2", "arm3", "q1", "q2", "q", "m1", "m2", "l1", "lc1", "x0", "dx0", "Planar2",
+    "Planar3", "Pendulum", "std", "planar2", "planar9", "complete", "ring", "path", "star", "sin",
+    "cos", "sqrt", "abs", "exp", "diag", "noise", "sigma", "hold", "seed", "t", "pi", "gamma", "K",
+    "beta", "H1", "H2", "J", "Ks", "H", "I", "duration", "step", "method", "rk4", "dopri5", "pairs",
+    "margin", "objective", "min_gamma", "_x", "std::planar2", "std::planar2::Planar2",
+    // numbers
+    "0", "1", "2.5", ".5", "3.", "1e3", "1E-2", "007", "1e309", "1e-400", "99999999999999999999",
+    // units
+    "kg", "g", "m", "km", "cm", "mm", "s", "ms", "us", "min", "rad", "deg", "Hz", "N", "m^2",
+    "s^-1", "m/s^2", "N m", "^2", "^-1", "^99",
+    // operators and punctuation
+    "+", "-", "*", "/", "^", "'", "=", "==", ":", "::", ",", ";", ".", "±", "+-", "%", "--", "->",
+    "(", ")", "[", "]", "{", "}", "\"./arm.sync\"", "\"\"", "\"unterminated", "\"",
+    // comments and layout
+    "// comment\n", "/* block */", "/*", "*/", "\n", "\r\n", "\t", " ",
+    // bytes and characters that are not part of the language
+    "\u{feff}", "\0", "é", "ärm", "λ", "\u{202e}", "\r", "\u{b}", "@", "#", "$", "\\",
+];
+
+/// Separators between soup tokens.
+const SEPARATORS: &[&str] = &[" ", " ", " ", "", "\n", "  "];
+
+/// Bytes over-represented in the random-bytes strategy.
+const INTERESTING_BYTES: &[u8] = b" \n\r\t(){}[]=+-*/^'\",:;.%0123456789eEgmskNIqtuslrdbo_/\0\xef\xbb\xbf\xc2\xb1\xff";
+
+/// Numbers a mutation writes in place of a number.
+const ODD_NUMBERS: &[&str] = &[
+    "0", "-1", "1e309", "-1e309", "NaN", "nan", "inf", "-inf", "1e-400", "0.0", "-0", "1e308",
+    "4.9e-324", "99999999999999999999999", "1e9999999999", "0x10", "1_000", "1.2.3", "",
+];
+
+/// Holes in the paper example that the in-context soup fills.
+const PAPER_HOLES: &[&str] = &[
+    "[40 deg * sin(2 * pi * t / 1 s), 20 deg * sin(2 * pi * t / 1 s)]",
+    "[80 deg, 10 deg]",
+    "6 I",
+    "complete(arm1, arm2, arm3)",
+    "4 s",
+    "11 kg    est 11.5 kg   in [10, 12] kg",
+    "Planar2 {",
+];
+
+/// Holes in the standard library's `Planar2` that the in-context soup fills.
+const PLANAR2_HOLES: &[&str] = &[
+    "m2 * l1 * lc2 * sin(q2)",
+    "(m1 * lc1 + m2 * l1) * g * cos(q1)",
+    "9.8 m/s^2",
+    "param m1: kg",
+    "[h * q1', 0 kg m^2/s]",
+];
+
+/// Splits `text` into tokens that concatenate back to it: runs of word
+/// characters, runs of whitespace, and single other characters.
+fn tokens_of(text: &str) -> Vec<String> {
+    #[derive(PartialEq, Clone, Copy)]
+    enum Class {
+        Word,
+        Space,
+        Other,
+    }
+    let class = |c: char| {
+        if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
+            Class::Word
+        } else if c.is_whitespace() {
+            Class::Space
+        } else {
+            Class::Other
+        }
+    };
+    let mut out: Vec<String> = Vec::new();
+    let mut previous: Option<Class> = None;
+    for c in text.chars() {
+        let k = class(c);
+        match out.last_mut() {
+            Some(last) if previous == Some(k) && k != Class::Other => last.push(c),
+            _ => out.push(c.to_string()),
+        }
+        previous = Some(k);
+    }
+    out
+}
+
+fn is_number(token: &str) -> bool {
+    token.chars().next().is_some_and(|c| c.is_ascii_digit())
+}
+
+/// One edit of a source text.
+#[derive(Clone, Debug)]
+enum Mutation {
+    DeleteToken(prop::sample::Index),
+    DuplicateToken(prop::sample::Index),
+    SwapTokens(prop::sample::Index, prop::sample::Index),
+    InsertToken(prop::sample::Index, &'static str),
+    ReplaceNumber(prop::sample::Index, &'static str),
+    DeleteBytes(prop::sample::Index, usize),
+    DuplicateBytes(prop::sample::Index, usize),
+    MoveBytes(prop::sample::Index, usize, prop::sample::Index),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    use prop::sample::{select, Index};
+    prop_oneof![
+        any::<Index>().prop_map(Mutation::DeleteToken),
+        any::<Index>().prop_map(Mutation::DuplicateToken),
+        (any::<Index>(), any::<Index>()).prop_map(|(a, b)| Mutation::SwapTokens(a, b)),
+        (any::<Index>(), select(TOKENS)).prop_map(|(a, t)| Mutation::InsertToken(a, t)),
+        (any::<Index>(), select(ODD_NUMBERS)).prop_map(|(a, n)| Mutation::ReplaceNumber(a, n)),
+        (any::<Index>(), 1usize..80).prop_map(|(a, n)| Mutation::DeleteBytes(a, n)),
+        (any::<Index>(), 1usize..80).prop_map(|(a, n)| Mutation::DuplicateBytes(a, n)),
+        (any::<Index>(), 1usize..80, any::<Index>()).prop_map(|(a, n, b)| Mutation::MoveBytes(a, n, b)),
+    ]
+}
+
+/// Applies `mutation` to `text`. Byte edits may split characters; the result
+/// is decoded lossily, as the CLI's reader would refuse it otherwise.
+fn apply(text: &str, mutation: &Mutation) -> String {
+    let mut tokens = tokens_of(text);
+    let byte_range = |start: &prop::sample::Index, len: usize| {
+        let start = start.index(text.len().max(1)).min(text.len());
+        (start, (start + len).min(text.len()))
+    };
+    match mutation {
+        Mutation::DeleteToken(i) if !tokens.is_empty() => {
+            tokens.remove(i.index(tokens.len()));
+        }
+        Mutation::DuplicateToken(i) if !tokens.is_empty() => {
+            let k = i.index(tokens.len());
+            let copy = tokens[k].clone();
+            tokens.insert(k, copy);
+        }
+        Mutation::SwapTokens(a, b) if !tokens.is_empty() => {
+            let (a, b) = (a.index(tokens.len()), b.index(tokens.len()));
+            tokens.swap(a, b);
+        }
+        Mutation::InsertToken(i, token) => {
+            let k = i.index(tokens.len() + 1);
+            tokens.insert(k, (*token).to_owned());
+        }
+        Mutation::ReplaceNumber(i, number) => {
+            let numbers: Vec<usize> = (0..tokens.len()).filter(|k| is_number(&tokens[*k])).collect();
+            if !numbers.is_empty() {
+                tokens[numbers[i.index(numbers.len())]] = (*number).to_owned();
+            }
+        }
+        Mutation::DeleteBytes(start, len) => {
+            let (s, e) = byte_range(start, *len);
+            let mut bytes = text.as_bytes().to_vec();
+            bytes.drain(s..e);
+            return String::from_utf8_lossy(&bytes).into_owned();
+        }
+        Mutation::DuplicateBytes(start, len) => {
+            let (s, e) = byte_range(start, *len);
+            let mut bytes = text.as_bytes().to_vec();
+            let copy = bytes[s..e].to_vec();
+            bytes.splice(e..e, copy);
+            return String::from_utf8_lossy(&bytes).into_owned();
+        }
+        Mutation::MoveBytes(start, len, to) => {
+            let (s, e) = byte_range(start, *len);
+            let mut bytes = text.as_bytes().to_vec();
+            let moved: Vec<u8> = bytes.drain(s..e).collect();
+            let at = to.index(bytes.len() + 1);
+            bytes.splice(at..at, moved);
+            return String::from_utf8_lossy(&bytes).into_owned();
+        }
+        _ => {}
+    }
+    tokens.concat()
+}
+
+fn mutated(seed: &'static str) -> impl Strategy<Value = String> {
+    prop::collection::vec(mutation(), 1..6).prop_map(move |ms| ms.iter().fold(seed.to_owned(), |t, m| apply(&t, m)))
+}
+
+fn soup() -> impl Strategy<Value = String> {
+    use prop::sample::select;
+    prop::collection::vec((select(TOKENS), select(SEPARATORS)), 0..120)
+        .prop_map(|parts| parts.into_iter().flat_map(|(t, s)| [t, s]).collect::<String>())
+}
+
+/// Token soup placed in a hole of the paper example or of `Planar2`.
+fn soup_in_context() -> impl Strategy<Value = String> {
+    use prop::sample::select;
+    let holes: Vec<(&'static str, &'static str)> = PAPER_HOLES
+        .iter()
+        .map(|h| (PAPER, *h))
+        .chain(PLANAR2_HOLES.iter().map(|h| (PLANAR2, *h)))
+        .collect();
+    (select(holes), prop::collection::vec((select(TOKENS), select(SEPARATORS)), 0..30)).prop_map(
+        |((text, hole), parts)| {
+            let filling: String = parts.into_iter().flat_map(|(t, s)| [t, s]).collect();
+            text.replacen(hole, &filling, 1)
+        },
+    )
+}
+
+fn random_bytes() -> impl Strategy<Value = String> {
+    prop::collection::vec(prop_oneof![any::<u8>(), prop::sample::select(INTERESTING_BYTES)], 0..600)
+        .prop_map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
+}
+
+// ---------------------------------------------------- valid scenarios --
+
+/// A one-joint pendulum, written inline.
+const PENDULUM: &str = "model Pendulum {
+  joints q
+  param m: kg
+  param l: m
+  inertia = [[m * l^2]]
+  coriolis = [[0]]
+  gravity = [m * 9.8 m/s^2 * l * cos(q)]
+}
+";
+
+/// SplitMix64: a small deterministic generator for the structural scenarios
+/// (proptest draws the seed; the failing input is printed in full).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `0..n` (`n > 0`).
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    /// Uniform in `[lo, hi)`.
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.range(0.0, 1.0) < p
+    }
+    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len())]
+    }
+}
+
+/// A number as the generator writes it: fixed or (for one in five values)
+/// scientific notation.
+fn num(v: f64) -> String {
+    if v.to_bits() % 5 == 0 {
+        format!("{v:e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// A positive quantity of a mass or length parameter, its value `base` (SI)
+/// written in a unit of that kind, with an estimate and an interval that
+/// contain it.
+fn param_value(rng: &mut Rng, name: &str, mass: bool, base: f64) -> String {
+    let (unit, scale) = if mass {
+        *rng.pick(&[("kg", 1.0), ("g", 1000.0)])
+    } else {
+        *rng.pick(&[("m", 1.0), ("cm", 100.0), ("mm", 1000.0)])
+    };
+    let truth = base * scale;
+    let estimate = truth * rng.range(0.9, 1.1);
+    let mut out = format!("{name} = {} {unit}", num(truth));
+    let has_estimate = rng.chance(0.6);
+    if has_estimate {
+        out += &format!(" est {} {unit}", num(estimate));
+    }
+    let pm = *rng.pick(&["±", "+-"]);
+    match rng.below(4) {
+        0 => out += &format!(" in [{}, {}] {unit}", num(truth * 0.7), num(truth * 1.3)),
+        1 => out += &format!(" {pm} {} %", num(rng.range(15.0, 40.0))),
+        2 => out += &format!(" {pm} {} {unit}", num(truth * 0.3)),
+        _ => {}
+    }
+    out
+}
+
+/// An `n × n` weight: `k I`, `diag(...)` or a symmetric, diagonally
+/// dominant full matrix (so positive definite).
+fn weight(rng: &mut Rng, n: usize) -> String {
+    match rng.below(3) {
+        0 => format!("{} I", num(rng.range(0.5, 50.0))),
+        1 => {
+            let entries: Vec<String> = (0..n).map(|_| num(rng.range(0.5, 50.0))).collect();
+            format!("diag({})", entries.join(", "))
+        }
+        _ => {
+            let mut m = vec![vec![0.0; n]; n];
+            for i in 0..n {
+                for j in i + 1..n {
+                    let v = (rng.range(-1.0, 1.0) * 100.0).round() / 100.0;
+                    m[i][j] = v;
+                    m[j][i] = v;
+                }
+                m[i][i] = (n as f64) * 2.0 + (rng.range(0.0, 10.0) * 100.0).round() / 100.0;
+            }
+            let rows: Vec<String> = m
+                .iter()
+                .map(|row| format!("[{}]", row.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ")))
+                .collect();
+            format!("[{}]", rows.join(", "))
+        }
+    }
+}
+
+/// A valid scenario built from `seed`: its text, robot count, joint count
+/// and edge count.
+fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
+    let rng = &mut Rng(seed);
+    // (header, model name, joints, masses, lengths)
+    let models: [(&str, &str, &[&str], &[&str], &[&str]); 4] = [
+        (PENDULUM, "Pendulum", &["q"], &["m"], &["l"]),
+        ("use std::planar2::Planar2\n", "Planar2", &["q1", "q2"], &["m1", "m2"], &["l1", "l2", "lc1", "lc2"]),
+        ("use std::planar2\n", "Planar2", &["q1", "q2"], &["m1", "m2"], &["l1", "l2", "lc1", "lc2"]),
+        (
+            "use std::planar3::Planar3\n",
+            "Planar3",
+            &["q1", "q2", "q3"],
+            &["m1", "m2", "m3"],
+            &["l1", "l2", "l3", "lc1", "lc2", "lc3"],
+        ),
+    ];
+    let (header, model, joints, masses, lengths) = *rng.pick(&models);
+    let n = joints.len();
+    let robots = 2 + rng.below(7);
+    let prefix = *rng.pick(&["arm", "r", "robot_", "Arm", "unit_"]);
+    let names: Vec<String> = (0..robots).map(|i| format!("{prefix}{}", i + 1)).collect();
+    let sep = |rng: &mut Rng| (*rng.pick(&["\n  ", " ", "\n\n  ", " /* note */ ", " // note\n  "])).to_owned();
+
+    let mut items: Vec<String> = Vec::new();
+    for name in &names {
+        let mut body: Vec<String> = Vec::new();
+        for m in masses {
+            let base = rng.range(0.5, 20.0);
+            body.push(param_value(rng, m, true, base));
+        }
+        for l in lengths {
+            let base = rng.range(0.1, 1.5);
+            body.push(param_value(rng, l, false, base));
+        }
+        if rng.chance(0.8) {
+            let x0: Vec<String> = (0..n)
+                .map(|_| {
+                    if rng.chance(0.5) {
+                        format!("{} deg", num(rng.range(-170.0, 170.0)))
+                    } else {
+                        format!("{} rad", num(rng.range(-3.0, 3.0)))
+                    }
+                })
+                .collect();
+            body.push(format!("x0 = [{}]", x0.join(", ")));
+        }
+        if rng.chance(0.3) {
+            let dx0: Vec<String> = (0..n).map(|_| format!("{} rad/s", num(rng.range(-1.0, 1.0)))).collect();
+            body.push(format!("dx0 = [{}]", dx0.join(", ")));
+        }
+        if rng.chance(0.3) {
+            body.push(format!("limit {} in [-180, 180] deg", rng.pick(joints)));
+        }
+        if rng.chance(0.2) {
+            body.push(format!("controller {{ gamma = {} }}", num(rng.range(0.2, 2.0))));
+        }
+        let mut text = format!("robot {name}: {model} {{");
+        for b in body {
+            text += &sep(rng);
+            text += &b;
+        }
+        text += &sep(rng);
+        text += "}";
+        items.push(text);
+    }
+
+    // The graph: a generator, or a random spanning tree plus extra edges.
+    let mut order: Vec<usize> = (0..robots).collect();
+    for i in (1..robots).rev() {
+        order.swap(i, rng.below(i + 1));
+    }
+    let listed = |order: &[usize]| order.iter().map(|&i| names[i].as_str()).collect::<Vec<_>>().join(", ");
+    let edges = match rng.below(5) {
+        0 => {
+            items.push(format!("graph complete({})", listed(&order)));
+            robots * (robots - 1) / 2
+        }
+        1 if robots >= 3 => {
+            items.push(format!("graph ring({})", listed(&order)));
+            robots
+        }
+        2 => {
+            items.push(format!("graph path({})", listed(&order)));
+            robots - 1
+        }
+        3 => {
+            items.push(format!("graph star({})", listed(&order)));
+            robots - 1
+        }
+        _ => {
+            let mut set = std::collections::BTreeSet::new();
+            for i in 1..robots {
+                let j = rng.below(i);
+                set.insert((order[j].min(order[i]), order[j].max(order[i])));
+            }
+            for _ in 0..rng.below(robots) {
+                let (a, b) = (rng.below(robots), rng.below(robots));
+                if a != b {
+                    set.insert((a.min(b), a.max(b)));
+                }
+            }
+            let chains: Vec<String> = set.iter().map(|(a, b)| format!("{} -- {}", names[*a], names[*b])).collect();
+            if rng.chance(0.5) {
+                items.push(format!("graph {{ {} }}", chains.join(&sep(rng))));
+            } else {
+                items.extend(chains.iter().map(|c| format!("graph {c}")));
+            }
+            set.len()
+        }
+    };
+
+    let mut controller = vec![
+        format!("gamma = {}", num(rng.range(0.1, 3.0))),
+        format!("K = {}", weight(rng, n)),
+        format!("beta = {}", weight(rng, n)),
+        format!("H1 = {}", weight(rng, n)),
+        format!("H2 = {}", weight(rng, n)),
+        format!("J = {}", weight(rng, n)),
+    ];
+    if rng.chance(0.3) {
+        controller.push("margin = 1e-6".to_owned());
+    }
+    if rng.chance(0.3) {
+        controller.push(format!("objective = {}", rng.pick(&["feasible", "min_gamma", "max_sync_gain"])));
+    }
+    let mut text = "controller {".to_owned();
+    for c in controller {
+        text += &sep(rng);
+        text += &c;
+    }
+    items.push(text + "\n  }");
+
+    let reference: Vec<String> = (0..n)
+        .map(|_| match rng.below(4) {
+            0 => format!("{} deg * sin(2 * pi * t / {} s)", num(rng.range(1.0, 60.0)), num(rng.range(0.5, 5.0))),
+            1 => format!("{} rad * cos({} rad/s * t)", num(rng.range(0.1, 1.0)), num(rng.range(0.5, 5.0))),
+            2 => "0 deg".to_owned(),
+            _ => format!("{} deg", num(rng.range(-90.0, 90.0))),
+        })
+        .collect();
+    items.push(format!("reference = [{}]", reference.join(", ")));
+
+    for name in &names {
+        if rng.chance(0.2) {
+            let torques: Vec<String> = (0..n)
+                .map(|k| match rng.below(3) {
+                    0 => format!(
+                        "noise(sigma: {} N m, hold: {} ms, seed: {})",
+                        num(rng.range(0.01, 1.0)),
+                        1 + rng.below(50),
+                        k + rng.below(1000)
+                    ),
+                    1 => format!("{} N m * sin(t / 1 s)", num(rng.range(0.01, 1.0))),
+                    _ => "0 N m".to_owned(),
+                })
+                .collect();
+            items.push(format!("disturbance {name} = [{}]", torques.join(", ")));
+        }
+    }
+
+    let duration = 1 + rng.below(10);
+    let mut simulate = vec![
+        format!("duration = {duration} s"),
+        format!("step = {} ms", num(rng.range(0.1, 5.0))),
+    ];
+    if rng.chance(0.5) {
+        simulate.push(format!("method = {}", rng.pick(&["rk4", "dopri5"])));
+    }
+    if rng.chance(0.3) {
+        simulate.push("rtol = 1e-6  atol = 1e-9".to_owned());
+    }
+    if rng.chance(0.3) {
+        simulate.push(format!("pairs = {}", rng.pick(&["neighbours", "all"])));
+    }
+    items.push(format!("simulate {{ {} }}", simulate.join(" ")));
+
+    for i in (1..items.len()).rev() {
+        items.swap(i, rng.below(i + 1));
+    }
+    let mut text = format!("{header}\nscenario generated {{");
+    for item in items {
+        text += "\n  ";
+        text += &item;
+    }
+    text += "\n}\n";
+    (text, robots, n, edges)
+}
+
+// --------------------------------------------------------- properties --
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 384, ..ProptestConfig::default() })]
+
+    /// Random bytes, decoded lossily.
+    #[test]
+    fn random_bytes_give_clean_diagnostics(text in random_bytes()) {
+        must_examine(&text);
+    }
+
+    /// Random sequences of the language's tokens (and some foreign ones).
+    #[test]
+    fn token_soup_gives_clean_diagnostics(text in soup()) {
+        must_examine(&text);
+    }
+
+    /// Token soup in place of a value, a block or a header of a valid file,
+    /// so that the checker, not only the parser, sees it.
+    #[test]
+    fn soup_in_a_valid_file_gives_clean_diagnostics(text in soup_in_context()) {
+        must_examine(&text);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Token and byte edits of the paper example.
+    #[test]
+    fn mutated_paper_example_gives_clean_diagnostics(text in mutated(PAPER)) {
+        must_examine(&text);
+    }
+
+    /// Token and byte edits of the standard library's `Planar2`.
+    #[test]
+    fn mutated_planar2_gives_clean_diagnostics(text in mutated(PLANAR2)) {
+        must_examine(&text);
+    }
+
+    /// Valid scenarios built structurally (random robot counts, graphs,
+    /// values and units) check, without warnings, and summarise.
+    #[test]
+    fn generated_scenarios_check(seed in any::<u64>()) {
+        let (text, robots, joints, edges) = valid_scenario(seed);
+        match must_examine(&text) {
+            Outcome::Checked { summary, warnings } => {
+                prop_assert!(warnings.is_empty(), "warnings {warnings:?} for\n{text}");
+                let robots_line = format!("robots      {robots} with {joints} joints each");
+                prop_assert!(summary.contains(&robots_line), "summary lacks `{robots_line}`:\n{summary}\nfor\n{text}");
+                let graph_line = format!("graph       {edges} edges");
+                prop_assert!(summary.contains(&graph_line), "summary lacks `{graph_line}`:\n{summary}\nfor\n{text}");
+            }
+            Outcome::Failed { codes } => prop_assert!(false, "a valid scenario failed with {codes:?}:\n{text}"),
+        }
+    }
+}
