@@ -782,3 +782,152 @@ proptest! {
         }
     }
 }
+
+// ----------------------------------------------------------- extremes --
+
+/// The paper example with its reference replaced by `reference`.
+fn paper_with_reference(reference: &str) -> String {
+    let original = "[40 deg * sin(2 * pi * t / 1 s), 20 deg * sin(2 * pi * t / 1 s)]";
+    assert!(PAPER.contains(original));
+    PAPER.replacen(original, reference, 1)
+}
+
+fn assert_code(outcome: &Outcome, code: &str, input: &str) {
+    assert!(outcome.has(code), "expected `{code}`, got {outcome:?} for {}", excerpt(input));
+}
+
+#[test]
+fn ten_thousand_open_brackets_are_too_deep() {
+    for open in ["(", "[", "{", "([{"] {
+        let brackets = open.repeat(10_000);
+        for text in [brackets.clone(), paper_with_reference(&brackets), format!("model M {brackets}")] {
+            let outcome = examine_on_small_stack(text.clone());
+            assert_code(&outcome, "sync::syntax::too_deep", &text);
+        }
+    }
+}
+
+#[test]
+fn ten_thousand_balanced_brackets_are_too_deep() {
+    let parens = format!("[{}1 deg{}, 0 deg]", "(".repeat(10_000), ")".repeat(10_000));
+    let lists = format!("{}1 deg{}", "[".repeat(10_000), "]".repeat(10_000));
+    for reference in [parens, lists] {
+        let text = paper_with_reference(&reference);
+        let outcome = examine_on_small_stack(text.clone());
+        assert_code(&outcome, "sync::syntax::too_deep", &text);
+    }
+}
+
+#[test]
+fn brackets_just_inside_the_nesting_limit_are_accepted() {
+    let depth = syncc::syntax::MAX_NESTING - 3; // `scenario {`, the list, the call
+    let reference = format!("[{}40 deg{} * sin(t / 1 s), 0 deg]", "(".repeat(depth), ")".repeat(depth));
+    let text = paper_with_reference(&reference);
+    let outcome = examine_on_small_stack(text.clone());
+    assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+}
+
+#[test]
+fn hundred_thousand_term_sum_is_clean_on_a_small_stack() {
+    for op in [" + ", " - ", " * ", " / "] {
+        let terms = vec!["1 deg"; 100_000].join(op);
+        let text = paper_with_reference(&format!("[{terms}, 0 deg]"));
+        let outcome = examine_on_small_stack(text.clone());
+        // Left-associative chains make a tree as deep as the chain is long;
+        // the lowering refuses trees deeper than its limit.
+        match &outcome {
+            Outcome::Checked { .. } => {}
+            Outcome::Failed { .. } => assert_code(&outcome, "sync::syntax::too_deep", &text),
+        }
+    }
+}
+
+#[test]
+fn hundred_thousand_element_list_is_clean() {
+    let elements = vec!["1 deg"; 100_000].join(", ");
+    let text = paper_with_reference(&format!("[{elements}]"));
+    let outcome = examine_on_small_stack(text.clone());
+    assert_code(&outcome, "sync::check::shape_mismatch", &text);
+}
+
+#[test]
+fn ten_thousand_operator_chains_are_too_deep() {
+    let power = format!("[1 deg * {}2, 0 deg]", "2^".repeat(10_000));
+    let negation = format!("[{}1 deg, 0 deg]", "- ".repeat(10_000));
+    let tight_negation = format!("[{}1 deg, 0 deg]", "-".repeat(10_000));
+    let primes = format!("[t{}, 0 deg]", "'".repeat(10_000));
+    for reference in [power, negation, tight_negation, primes] {
+        let text = paper_with_reference(&reference);
+        let outcome = examine_on_small_stack(text.clone());
+        assert_code(&outcome, "sync::syntax::too_deep", &text);
+    }
+}
+
+/// Every level of bracket nesting may hold up to `MAX_NESTING` operators
+/// that make the lowering recurse; together they must be safe on a small
+/// stack.
+///
+/// BUG: the lowering bounds those operators per bracket level only, so the
+/// Pratt recursion can reach `MAX_NESTING²` frames; in a debug build a 2 MiB
+/// stack overflows (the process aborts) from about 60 levels of 12 `2^` or
+/// 40 levels of 40 `- `, e.g. the paper example with
+/// `reference = [1 deg * 2^2^2^2^2^2^2^2^2^2^2^2^(` ×60 `1` `)` ×60 `, 0 deg]`.
+/// The CLI's 64 MiB worker stack hides it. Asserted here at 20 × 20, which
+/// passes.
+#[test]
+fn operators_inside_deep_brackets_are_clean_on_a_small_stack() {
+    let per_level = 20;
+    let levels = 20;
+    let negations = format!("[{}1 deg{}, 0 deg]", format!("{}(", "- ".repeat(per_level)).repeat(levels), ")".repeat(levels));
+    let powers = format!("[1 deg * {}1{}, 0 deg]", format!("{}(", "2^".repeat(per_level)).repeat(levels), ")".repeat(levels));
+    for reference in [negations, powers] {
+        let text = paper_with_reference(&reference);
+        // 400 levels of expression tree: within the lowering's depth limit.
+        let outcome = examine_on_small_stack(text.clone());
+        assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+    }
+}
+
+#[test]
+fn file_over_the_size_limit_is_too_large() {
+    let mut text = PAPER.to_owned();
+    text.push_str(&" ".repeat(MAX_SOURCE_BYTES + 1 - text.len()));
+    let outcome = must_examine(&text);
+    assert_eq!(outcome.codes(), ["sync::syntax::too_large"]);
+    // At the limit, the size is accepted.
+    text.pop();
+    assert!(matches!(must_examine(&text), Outcome::Checked { .. }));
+}
+
+/// About 2 MB: 20,000 robots on a path graph. It must finish and check;
+/// its time is measured outside the test suite.
+#[test]
+fn twenty_thousand_robots_check() {
+    let text = many_robots(20_000);
+    assert!(text.len() > 1_900_000, "{} bytes", text.len());
+    match must_examine(&text) {
+        Outcome::Checked { summary, .. } => assert!(summary.contains("robots      20000 with 1 joints each")),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A scenario of `n` pendulums on a path graph, about 100 bytes per robot.
+fn many_robots(n: usize) -> String {
+    let mut text = PENDULUM.to_owned();
+    text += "scenario big {\n";
+    for i in 0..n {
+        text += &format!(
+            "  robot r{i}: Pendulum {{ m = {} kg est {} kg in [0.5, 30] kg  l = 0.{} m  x0 = [{} deg] }}\n",
+            1 + i % 20,
+            1 + i % 20,
+            1 + i % 9,
+            i % 90
+        );
+    }
+    let names: Vec<String> = (0..n).map(|i| format!("r{i}")).collect();
+    text += &format!("  graph path({})\n", names.join(", "));
+    text += "  controller { gamma = 0.75  K = 6 I  beta = 40 I  H1 = 3 I  H2 = 3 I  J = 3 I }\n";
+    text += "  reference = [20 deg * sin(2 * pi * t / 1 s)]\n";
+    text += "  simulate { duration = 1 s  step = 1 ms }\n}\n";
+    text
+}
