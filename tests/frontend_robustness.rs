@@ -931,3 +931,242 @@ fn many_robots(n: usize) -> String {
     text += "  simulate { duration = 1 s  step = 1 ms }\n}\n";
     text
 }
+
+// ---------------------------------------------------------- encodings --
+
+#[test]
+fn unterminated_comments_and_strings_are_clean() {
+    let cases = [
+        "/* never closed".to_owned(),
+        format!("{PAPER}/* trailing comment"),
+        PAPER.replacen("scenario paper {", "scenario paper { /* open", 1),
+        "use \"./arm.sync".to_owned(),
+        "use \"./arm.sync\nscenario s {}".to_owned(),
+        PAPER.replacen("use std::planar2::Planar2", "use \"./planar2.sync", 1),
+        "\"".to_owned(),
+        "/*/".to_owned(),
+        "/".to_owned(),
+    ];
+    for text in cases {
+        let outcome = examine_on_small_stack(text.clone());
+        assert!(matches!(outcome, Outcome::Failed { .. }), "{outcome:?} for {}", excerpt(&text));
+    }
+    // A line comment needs no newline at the end of the file.
+    let outcome = must_examine(&format!("{PAPER}// last line"));
+    assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+}
+
+#[test]
+fn nul_bytes_are_clean_errors() {
+    let cases = [
+        "\0".to_owned(),
+        "\0".repeat(10_000),
+        format!("\0{PAPER}"),
+        format!("{PAPER}\0"),
+        PAPER.replacen("arm2", "arm\02", 1),
+        PAPER.replacen("0.45", "0.4\05", 1),
+    ];
+    for text in cases {
+        let outcome = must_examine(&text);
+        assert_code(&outcome, "sync::syntax::unexpected", &text);
+    }
+    // Inside a comment a NUL is just a character.
+    let outcome = must_examine(&format!("// \0\n{PAPER}"));
+    assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+}
+
+#[test]
+fn byte_order_mark_is_whitespace() {
+    let outcome = must_examine(&format!("\u{feff}{PAPER}"));
+    assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+    let outcome = must_examine(&PAPER.replacen("scenario", "\u{feff}scenario", 1));
+    assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+    // Inside a name it separates two words: a clean syntax error.
+    let text = PAPER.replacen("arm2:", "ar\u{feff}m2:", 1);
+    assert_code(&must_examine(&text), "sync::syntax::unexpected", &text);
+}
+
+#[test]
+fn crlf_line_endings_check_like_lf() {
+    let crlf = PAPER.replace('\n', "\r\n");
+    let (Outcome::Checked { summary: with_crlf, .. }, Outcome::Checked { summary: with_lf, .. }) =
+        (must_examine(&crlf), must_examine(PAPER))
+    else {
+        panic!("the paper example with CRLF line endings does not check");
+    };
+    assert_eq!(with_crlf, with_lf);
+    let planar2 = PLANAR2.replace('\n', "\r\n");
+    assert!(matches!(must_examine(&planar2), Outcome::Checked { .. }));
+    // Old Mac line endings: a lone CR is whitespace too, but ends no comment,
+    // so the first comment swallows the file, which becomes an empty library.
+    let cr = PAPER.replace('\n', "\r");
+    must_examine(&cr);
+    // A CRLF error points at a span that does not split the line ending.
+    let broken = crlf.replacen("lc1 = 0.3 m", "lc1 = 0.3 m m", 1);
+    assert!(matches!(must_examine(&broken), Outcome::Failed { .. }));
+}
+
+#[test]
+fn non_ascii_names_are_clean_syntax_errors() {
+    for name in ["ärm1", "arm\u{301}1", "λ", "臂1", "arm😀", "\u{202e}arm1"] {
+        let text = PAPER.replace("arm1", name);
+        let outcome = must_examine(&text);
+        assert_code(&outcome, "sync::syntax::unexpected", &text);
+    }
+    for (from, to) in [("kg", "㎏"), ("deg", "°"), ("*", "×"), ("= 11 kg", "= −11 kg"), ("0.45", "０.45")] {
+        let text = PAPER.replacen(from, to, 1);
+        let outcome = must_examine(&text);
+        assert!(matches!(outcome, Outcome::Failed { .. }), "{outcome:?} for {from} -> {to}");
+    }
+    // Non-ASCII text in comments is fine, and `±` is part of the language.
+    let text = format!("// Größe ± λ 😀\n{}", PAPER.replacen("in [10, 12] kg", "± 1 kg", 1));
+    assert!(matches!(must_examine(&text), Outcome::Checked { .. }));
+}
+
+#[test]
+fn empty_and_blank_files_are_empty_libraries() {
+    for text in ["", " ", "\n\n", "// only a comment", "/* */", "\u{feff}"] {
+        match must_examine(text) {
+            Outcome::Checked { summary, .. } => assert!(summary.starts_with("checked model library")),
+            other => panic!("{other:?} for {text:?}"),
+        }
+    }
+}
+
+#[test]
+fn odd_numbers_are_clean() {
+    for (number, code) in [
+        ("1e309", Some("sync::syntax::number_out_of_range")),
+        ("99999999999999999999999999999999", None),
+        ("1e-400", None),
+        ("0.0000000000000000000000000000000000000000000001", None),
+        ("1e99999999999999999999", Some("sync::syntax::number_out_of_range")),
+    ] {
+        let text = PAPER.replacen("0.45 m   est", &format!("{number} m   est"), 1);
+        let outcome = must_examine(&text);
+        if let Some(code) = code {
+            assert_code(&outcome, code, &text);
+        }
+    }
+    // Huge but finite values overflow to infinity while folding.
+    let text = paper_with_reference("[1e308 deg * 1e308 * t / 1 s, 0 deg]");
+    must_examine(&text);
+    let text = PAPER.replacen("gamma = 0.75", "gamma = 1e308 * 10", 1);
+    assert_code(&must_examine(&text), "sync::check::not_finite", &text);
+    let text = PAPER.replacen("gamma = 0.75", "gamma = 0 / 0", 1);
+    must_examine(&text);
+    let text = PAPER.replacen("m^2", "m^99999999999", 1);
+    must_examine(&text);
+}
+
+// -------------------------------------------------------- known bugs --
+
+/// A two-joint model whose inertia uses `let` number `lets` of a chain in
+/// which each `let` refers to the previous one `uses` times.
+fn let_chain_model(joints: &[&str], lets: usize, uses: usize) -> String {
+    let mut text = format!("model M {{\n  joints {}\n  param m: kg\n  let a0 = {}\n", joints.join(", "), joints[0]);
+    for i in 1..=lets {
+        let terms = vec![format!("a{}", i - 1); uses].join(" + ");
+        text += &format!("  let a{i} = {terms} + {}\n", joints[joints.len() - 1]);
+    }
+    let entry = format!("m * a{lets} * 1 m^2");
+    let n = joints.len();
+    let rows: Vec<String> = (0..n)
+        .map(|i| {
+            let cells: Vec<String> = (0..n).map(|j| if i == j { "m * 1 m^2".to_owned() } else { entry.clone() }).collect();
+            format!("[{}]", cells.join(", "))
+        })
+        .collect();
+    let zeros = vec!["0"; n].join(", ");
+    let coriolis: Vec<String> = (0..n).map(|_| format!("[{zeros}]")).collect();
+    let gravity = vec!["0 N m"; n].join(", ");
+    if n == 1 {
+        text += &format!("  inertia = [[{entry}]]\n");
+    } else {
+        text += &format!("  inertia = [{}]\n", rows.join(", "));
+    }
+    text += &format!("  coriolis = [{}]\n  gravity = [{gravity}]\n}}\n", coriolis.join(", "));
+    text
+}
+
+/// BUG: `let` bindings share their IR (an `Arc` DAG), but the symmetry test
+/// of the inertia matrix (`check::model::asymmetric_entry` → `ir::eval`)
+/// walks it as a tree, so a chain of `let`s that each use the previous one
+/// twice costs 2^k: with two joints, `let a1 = a0 + a0 + q2` ... up to
+/// `a24` takes 6 s in a debug build, and `a40` (a 1.5 KB file) would take
+/// days. Asserted here at 12 `let`s, which is fast.
+#[test]
+fn let_chain_that_doubles_checks() {
+    let text = let_chain_model(&["q1", "q2"], 12, 2);
+    assert!(matches!(must_examine(&text), Outcome::Checked { .. }));
+}
+
+/// BUG: the IR of a `let` chain is as deep as the chain is long, and both
+/// `ir::eval` (symmetry test, models with two or more joints) and the
+/// recursive drop of the `Arc` tree recurse once per level. On a 2 MiB stack
+/// (debug build) 10,000 `let a_i = a_{i-1} + q2` (two joints, 240 KB)
+/// overflow in `ir::eval`, and 100,000 with one joint (2.4 MB) overflow in
+/// the drop; even the CLI's 64 MiB stack overflows in `ir::eval` at 190,000
+/// short `let`s (3.3 MB, under the size limit): `syncc check` aborts with
+/// "fatal runtime error: stack overflow" (exit 134). Asserted here at 2,000
+/// and 5,000, which pass.
+#[test]
+fn long_let_chain_checks_on_a_small_stack() {
+    let text = let_chain_model(&["q1", "q2"], 2_000, 1);
+    assert!(matches!(examine_on_small_stack(text), Outcome::Checked { .. }));
+    let text = let_chain_model(&["q"], 5_000, 1);
+    assert!(matches!(examine_on_small_stack(text), Outcome::Checked { .. }));
+}
+
+/// BUG: `diag(a1, ..., an)` builds its n × n matrix of checked values before
+/// any shape is checked, so memory grows with the square of the argument
+/// count: `reference = diag(1, 1, ...)` with 3,000 ones (6 KB) takes 1.2 GB
+/// and 7 s, with 10,000 ones about 13 GB. Asserted here at 200.
+#[test]
+fn long_diag_is_a_clean_error() {
+    let ones = vec!["1"; 200].join(", ");
+    let text = paper_with_reference(&format!("diag({ones})"));
+    assert_code(&must_examine(&text), "sync::check::shape_mismatch", &text);
+}
+
+/// BUG: a graph generator reports one error per pair of its arguments, and
+/// the front end merges only adjacent identical reports, so interleaved
+/// self-loops and duplicate edges survive: `graph complete(a, b, a, b, ...)`
+/// with 200 names (800 bytes) gives 19,800 diagnostics (4.6 s to render),
+/// with 2,000 names (4 KB) about two million, and `syncc check` ran for more
+/// than 5 minutes and 14 GB before it was stopped. Asserted here at 20
+/// names, where the count is still quadratic.
+#[test]
+fn generator_with_repeated_names_is_a_clean_error() {
+    let names = vec!["arm1", "arm2"].repeat(10).join(", ");
+    let text = PAPER.replacen("complete(arm1, arm2, arm3)", &format!("complete({names})"), 1);
+    let outcome = must_examine(&text);
+    assert_code(&outcome, "sync::check::self_loop", &text);
+    assert_code(&outcome, "sync::check::duplicate_edge", &text);
+    assert!(outcome.codes().len() > 100, "{} diagnostics", outcome.codes().len());
+}
+
+/// BUG: labels carry no file of their own (miette shows them in the file of
+/// the main span), but `sync::check::duplicate` for a model declared both in
+/// an imported file and in the root puts the "first defined here" label at
+/// the offset in the other file: `use std::planar2::Planar2` followed by
+/// `model Planar2 { joints q }` renders "[Failed to read contents for label
+/// `first defined here` (offset: 248, length: 7): OutOfBounds]", and with
+/// the model first and the `use` after it the label lands on an unrelated
+/// comment of `std/planar2.sync`. Asserted here: the check and the render
+/// do not panic and name the code, and the main span lies in the root.
+#[test]
+fn model_declared_again_after_an_import_is_a_clean_error() {
+    let text = "use std::planar2::Planar2\nmodel Planar2 { joints q }\n";
+    let (sources, result) = check_text("case.sync", text, &MemoryFiles::default());
+    let Err(problems) = result else { panic!("a duplicate model checked") };
+    let duplicate = problems
+        .iter()
+        .find(|p| p.code().is_some_and(|c| c.to_string() == "sync::check::duplicate"))
+        .unwrap_or_else(|| panic!("no duplicate in {problems:?}"));
+    assert_eq!(duplicate.span().source, SourceId(0));
+    assert!(duplicate.span().end as usize <= text.len());
+    let items: Vec<(&dyn Diagnostic, Span)> = problems.iter().map(|p| (p as &dyn Diagnostic, p.span())).collect();
+    let rendered = render(&items, &sources, "case.sync", RenderOptions::default());
+    assert!(rendered.contains("sync::check::duplicate"), "{rendered}");
+}
