@@ -1170,3 +1170,130 @@ fn model_declared_again_after_an_import_is_a_clean_error() {
     let rendered = render(&items, &sources, "case.sync", RenderOptions::default());
     assert!(rendered.contains("sync::check::duplicate"), "{rendered}");
 }
+
+// ------------------------------------------------------------- binary --
+
+/// A file of `tests/cases/robustness` or of the crate, by its path from the
+/// crate root.
+fn case_path(relative: &str) -> String {
+    format!("{}/{relative}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the built `syncc` with `args`, without `NO_COLOR` and `COLUMNS`
+/// unless `env` sets them; stdout and stderr are pipes, not terminals.
+fn syncc(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_syncc"));
+    command.args(args).env_remove("NO_COLOR").env_remove("COLUMNS");
+    for (k, v) in env {
+        command.env(k, v);
+    }
+    command.output().expect("running syncc")
+}
+
+fn text_of(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+const ESCAPE: &str = "\u{1b}[";
+
+#[test]
+fn binary_reports_a_malformed_file_with_exit_code_1() {
+    let path = case_path("tests/cases/robustness/malformed.sync");
+    let out = syncc(&["check", &path], &[]);
+    let stderr = text_of(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("sync::syntax::unexpected"), "{stderr}");
+    assert!(stderr.contains("malformed.sync:6:16"), "{stderr}");
+    assert!(!stderr.contains(ESCAPE), "colour on a pipe: {stderr:?}");
+    assert!(out.stdout.is_empty(), "{}", text_of(&out.stdout));
+}
+
+#[test]
+fn binary_checks_the_paper_example_with_exit_code_0() {
+    let out = syncc(&["check", &case_path("examples/paper.sync")], &[]);
+    let stdout = text_of(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text_of(&out.stderr));
+    assert!(stdout.contains("checked scenario `paper`"), "{stdout}");
+    assert!(stdout.contains("robots      3 with 2 joints each"), "{stdout}");
+    assert!(out.stderr.is_empty(), "{}", text_of(&out.stderr));
+}
+
+#[test]
+fn binary_reports_unreadable_files_with_exit_code_1() {
+    let missing = case_path("tests/cases/robustness/no-such-file.sync");
+    let latin1 = case_path("tests/cases/robustness/latin1.sync");
+    let directory = case_path("tests/cases/robustness");
+    for (path, reason) in [
+        (missing.as_str(), "no such file"),
+        (latin1.as_str(), "not valid UTF-8"),
+        (directory.as_str(), "cannot read"),
+    ] {
+        let out = syncc(&["check", path], &[]);
+        let stderr = text_of(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{path}: {stderr}");
+        assert!(stderr.contains("sync::cli::unreadable"), "{stderr}");
+        assert!(stderr.contains(reason), "{stderr}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn binary_exit_code_is_the_worst_of_its_files() {
+    let paper = case_path("examples/paper.sync");
+    let malformed = case_path("tests/cases/robustness/malformed.sync");
+    let out = syncc(&["check", &paper, &malformed, &paper], &[]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(text_of(&out.stdout).matches("checked scenario `paper`").count(), 2);
+}
+
+#[test]
+fn binary_warnings_fail_only_with_deny_warnings() {
+    let path = case_path("tests/cases/robustness/warning.sync");
+    let out = syncc(&["check", &path], &[]);
+    let stderr = text_of(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("sync::check::true_value_outside_interval"), "{stderr}");
+    assert!(text_of(&out.stdout).contains("warnings    1"));
+    let out = syncc(&["check", "--deny-warnings", &path], &[]);
+    assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn binary_colours_only_when_asked_or_on_a_terminal() {
+    let path = case_path("tests/cases/robustness/malformed.sync");
+    // On a pipe: no colour, with or without NO_COLOR.
+    for env in [&[][..], &[("NO_COLOR", "1")][..]] {
+        let out = syncc(&["check", &path], env);
+        assert!(!text_of(&out.stderr).contains(ESCAPE));
+    }
+    // `--color always` colours a pipe; `--color never` does not.
+    let out = syncc(&["--color", "always", "check", &path], &[]);
+    assert!(text_of(&out.stderr).contains(ESCAPE));
+    let out = syncc(&["--color", "never", "check", &path], &[]);
+    assert!(!text_of(&out.stderr).contains(ESCAPE));
+}
+
+/// On a terminal `--color auto` colours, unless `NO_COLOR` is set. The
+/// terminal is util-linux `script`'s pseudo-terminal.
+#[test]
+fn binary_honours_no_color_on_a_terminal() {
+    let has_script = Command::new("script").arg("--version").output().is_ok_and(|o| o.status.success());
+    assert!(has_script, "this test needs util-linux `script` for a pseudo-terminal");
+    let command = format!("{} check {}", env!("CARGO_BIN_EXE_syncc"), case_path("tests/cases/robustness/malformed.sync"));
+    let on_terminal = |no_color: Option<&str>| {
+        let mut script = Command::new("script");
+        script.args(["-qec", &command, "/dev/null"]).env_remove("NO_COLOR");
+        if let Some(v) = no_color {
+            script.env("NO_COLOR", v);
+        }
+        let out = script.output().expect("running script");
+        assert_eq!(out.status.code(), Some(1), "{}", text_of(&out.stdout));
+        text_of(&out.stdout)
+    };
+    let coloured = on_terminal(None);
+    assert!(coloured.contains(ESCAPE), "no colour on a terminal: {coloured:?}");
+    assert!(coloured.contains("sync::syntax::unexpected"));
+    let plain = on_terminal(Some("1"));
+    assert!(!plain.contains(ESCAPE), "colour despite NO_COLOR: {plain:?}");
+    assert!(plain.contains("sync::syntax::unexpected"));
+}
