@@ -37,7 +37,10 @@ const SMALL_STACK: usize = 2 * 1024 * 1024;
 enum Outcome {
     /// The file checked; the summary `syncc check` prints, and the codes of
     /// the warnings.
-    Checked { summary: String, warnings: Vec<String> },
+    Checked {
+        summary: String,
+        warnings: Vec<String>,
+    },
     /// The file has errors: every code, in report order.
     Failed { codes: Vec<String> },
 }
@@ -61,7 +64,11 @@ fn excerpt(text: &str) -> String {
     while !text.is_char_boundary(end) {
         end -= 1;
     }
-    let more = if end < text.len() { " ...(truncated)" } else { "" };
+    let more = if end < text.len() {
+        " ...(truncated)"
+    } else {
+        ""
+    };
     format!("{:?}{more} ({} bytes)", &text[..end], text.len())
 }
 
@@ -79,27 +86,41 @@ fn span_in_file(span: Span, sources: &SourceMap, what: &str) -> Result<(), Strin
         ));
     }
     if !file.text.is_char_boundary(start) || !file.text.is_char_boundary(end) {
-        return Err(format!("{what} {start}..{end} splits a character of `{}`", file.name));
+        return Err(format!(
+            "{what} {start}..{end} splits a character of `{}`",
+            file.name
+        ));
     }
     Ok(())
 }
 
 /// Checks one problem's code, main span and labels; returns its code.
-fn verify_problem(problem: &FrontendError, sources: &SourceMap, root_len: usize) -> Result<String, String> {
+fn verify_problem(
+    problem: &FrontendError,
+    sources: &SourceMap,
+    root_len: usize,
+) -> Result<String, String> {
     let code = problem
         .code()
         .map(|c| c.to_string())
         .ok_or_else(|| format!("problem without a code: {problem:?}"))?;
     if !code.starts_with("sync::") {
-        return Err(format!("code `{code}` does not start with `sync::`: {problem:?}"));
+        return Err(format!(
+            "code `{code}` does not start with `sync::`: {problem:?}"
+        ));
     }
     if code == "sync::syntax::internal" {
-        return Err(format!("the lowering met a parse tree it did not expect: {problem:?}"));
+        return Err(format!(
+            "the lowering met a parse tree it did not expect: {problem:?}"
+        ));
     }
     let span = problem.span();
     span_in_file(span, sources, &format!("span of `{code}`"))?;
     if span.source == SourceId(0) && span.end as usize > root_len {
-        return Err(format!("span of `{code}` ends at {} past the root's {root_len} bytes", span.end));
+        return Err(format!(
+            "span of `{code}` ends at {} past the root's {root_len} bytes",
+            span.end
+        ));
     }
     // Labels carry no file of their own: miette shows them in the file of
     // the main span, so they must lie inside that file.
@@ -118,10 +139,19 @@ fn verify_problem(problem: &FrontendError, sources: &SourceMap, root_len: usize)
 }
 
 /// Renders `problems` as `syncc check` does and checks the report.
-fn verify_render(problems: &[FrontendError], sources: &SourceMap, codes: &[String]) -> Result<(), String> {
-    let items: Vec<(&dyn Diagnostic, Span)> = problems.iter().map(|p| (p as &dyn Diagnostic, p.span())).collect();
-    let rendered = catch_unwind(AssertUnwindSafe(|| render(&items, sources, "case.sync", RenderOptions::default())))
-        .map_err(|_| "rendering the diagnostics panicked".to_owned())?;
+fn verify_render(
+    problems: &[FrontendError],
+    sources: &SourceMap,
+    codes: &[String],
+) -> Result<(), String> {
+    let items: Vec<(&dyn Diagnostic, Span)> = problems
+        .iter()
+        .map(|p| (p as &dyn Diagnostic, p.span()))
+        .collect();
+    let rendered = catch_unwind(AssertUnwindSafe(|| {
+        render(&items, sources, "case.sync", RenderOptions::default())
+    }))
+    .map_err(|_| "rendering the diagnostics panicked".to_owned())?;
     if !rendered.contains("case.sync") {
         return Err(format!("the report does not name the file:\n{rendered}"));
     }
@@ -226,39 +256,201 @@ fn examine_on_small_stack(text: String) -> Outcome {
 /// token-soup and insertion strategies.
 const TOKENS: &[&str] = &[
     // keywords
-    "use", "model", "scenario", "robot", "joints", "param", "const", "let", "inertia", "coriolis",
-    "gravity", "potential", "graph", "controller", "reference", "disturbance", "simulate", "est",
-    "in", "limit", "auto", "fleet",
+    "use",
+    "model",
+    "scenario",
+    "robot",
+    "joints",
+    "param",
+    "const",
+    "let",
+    "inertia",
+    "coriolis",
+    "gravity",
+    "potential",
+    "graph",
+    "controller",
+    "reference",
+    "disturbance",
+    "simulate",
+    "est",
+    "in",
+    "limit",
+    "auto",
+    "fleet",
     // names the checker knows, and others
-    "a", "b", "arm1", "arm2", "arm3", "q1", "q2", "q", "m1", "m2", "l1", "lc1", "x0", "dx0", "Planar2",
-    "Planar3", "Pendulum", "std", "planar2", "planar9", "complete", "ring", "path", "star", "sin",
-    "cos", "sqrt", "abs", "exp", "diag", "noise", "sigma", "hold", "seed", "t", "pi", "gamma", "K",
-    "beta", "H1", "H2", "J", "Ks", "H", "I", "duration", "step", "method", "rk4", "dopri5", "pairs",
-    "margin", "objective", "min_gamma", "_x", "std::planar2", "std::planar2::Planar2",
+    "a",
+    "b",
+    "arm1",
+    "arm2",
+    "arm3",
+    "q1",
+    "q2",
+    "q",
+    "m1",
+    "m2",
+    "l1",
+    "lc1",
+    "x0",
+    "dx0",
+    "Planar2",
+    "Planar3",
+    "Pendulum",
+    "std",
+    "planar2",
+    "planar9",
+    "complete",
+    "ring",
+    "path",
+    "star",
+    "sin",
+    "cos",
+    "sqrt",
+    "abs",
+    "exp",
+    "diag",
+    "noise",
+    "sigma",
+    "hold",
+    "seed",
+    "t",
+    "pi",
+    "gamma",
+    "K",
+    "beta",
+    "H1",
+    "H2",
+    "J",
+    "Ks",
+    "H",
+    "I",
+    "duration",
+    "step",
+    "method",
+    "rk4",
+    "dopri5",
+    "pairs",
+    "margin",
+    "objective",
+    "min_gamma",
+    "_x",
+    "std::planar2",
+    "std::planar2::Planar2",
     // numbers
-    "0", "1", "2.5", ".5", "3.", "1e3", "1E-2", "007", "1e309", "1e-400", "99999999999999999999",
+    "0",
+    "1",
+    "2.5",
+    ".5",
+    "3.",
+    "1e3",
+    "1E-2",
+    "007",
+    "1e309",
+    "1e-400",
+    "99999999999999999999",
     // units
-    "kg", "g", "m", "km", "cm", "mm", "s", "ms", "us", "min", "rad", "deg", "Hz", "N", "m^2",
-    "s^-1", "m/s^2", "N m", "^2", "^-1", "^99",
+    "kg",
+    "g",
+    "m",
+    "km",
+    "cm",
+    "mm",
+    "s",
+    "ms",
+    "us",
+    "min",
+    "rad",
+    "deg",
+    "Hz",
+    "N",
+    "m^2",
+    "s^-1",
+    "m/s^2",
+    "N m",
+    "^2",
+    "^-1",
+    "^99",
     // operators and punctuation
-    "+", "-", "*", "/", "^", "'", "=", "==", ":", "::", ",", ";", ".", "±", "+-", "%", "--", "->",
-    "(", ")", "[", "]", "{", "}", "\"./arm.sync\"", "\"\"", "\"unterminated", "\"",
+    "+",
+    "-",
+    "*",
+    "/",
+    "^",
+    "'",
+    "=",
+    "==",
+    ":",
+    "::",
+    ",",
+    ";",
+    ".",
+    "±",
+    "+-",
+    "%",
+    "--",
+    "->",
+    "(",
+    ")",
+    "[",
+    "]",
+    "{",
+    "}",
+    "\"./arm.sync\"",
+    "\"\"",
+    "\"unterminated",
+    "\"",
     // comments and layout
-    "// comment\n", "/* block */", "/*", "*/", "\n", "\r\n", "\t", " ",
+    "// comment\n",
+    "/* block */",
+    "/*",
+    "*/",
+    "\n",
+    "\r\n",
+    "\t",
+    " ",
     // bytes and characters that are not part of the language
-    "\u{feff}", "\0", "é", "ärm", "λ", "\u{202e}", "\r", "\u{b}", "@", "#", "$", "\\",
+    "\u{feff}",
+    "\0",
+    "é",
+    "ärm",
+    "λ",
+    "\u{202e}",
+    "\r",
+    "\u{b}",
+    "@",
+    "#",
+    "$",
+    "\\",
 ];
 
 /// Separators between soup tokens.
 const SEPARATORS: &[&str] = &[" ", " ", " ", "", "\n", "  "];
 
 /// Bytes over-represented in the random-bytes strategy.
-const INTERESTING_BYTES: &[u8] = b" \n\r\t(){}[]=+-*/^'\",:;.%0123456789eEgmskNIqtuslrdbo_/\0\xef\xbb\xbf\xc2\xb1\xff";
+const INTERESTING_BYTES: &[u8] =
+    b" \n\r\t(){}[]=+-*/^'\",:;.%0123456789eEgmskNIqtuslrdbo_/\0\xef\xbb\xbf\xc2\xb1\xff";
 
 /// Numbers a mutation writes in place of a number.
 const ODD_NUMBERS: &[&str] = &[
-    "0", "-1", "1e309", "-1e309", "NaN", "nan", "inf", "-inf", "1e-400", "0.0", "-0", "1e308",
-    "4.9e-324", "99999999999999999999999", "1e9999999999", "0x10", "1_000", "1.2.3", "",
+    "0",
+    "-1",
+    "1e309",
+    "-1e309",
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "1e-400",
+    "0.0",
+    "-0",
+    "1e308",
+    "4.9e-324",
+    "99999999999999999999999",
+    "1e9999999999",
+    "0x10",
+    "1_000",
+    "1.2.3",
+    "",
 ];
 
 /// Holes in the paper example that the in-context soup fills.
@@ -339,7 +531,8 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         (any::<Index>(), select(ODD_NUMBERS)).prop_map(|(a, n)| Mutation::ReplaceNumber(a, n)),
         (any::<Index>(), 1usize..80).prop_map(|(a, n)| Mutation::DeleteBytes(a, n)),
         (any::<Index>(), 1usize..80).prop_map(|(a, n)| Mutation::DuplicateBytes(a, n)),
-        (any::<Index>(), 1usize..80, any::<Index>()).prop_map(|(a, n, b)| Mutation::MoveBytes(a, n, b)),
+        (any::<Index>(), 1usize..80, any::<Index>())
+            .prop_map(|(a, n, b)| Mutation::MoveBytes(a, n, b)),
     ]
 }
 
@@ -369,7 +562,9 @@ fn apply(text: &str, mutation: &Mutation) -> String {
             tokens.insert(k, (*token).to_owned());
         }
         Mutation::ReplaceNumber(i, number) => {
-            let numbers: Vec<usize> = (0..tokens.len()).filter(|k| is_number(&tokens[*k])).collect();
+            let numbers: Vec<usize> = (0..tokens.len())
+                .filter(|k| is_number(&tokens[*k]))
+                .collect();
             if !numbers.is_empty() {
                 tokens[numbers[i.index(numbers.len())]] = (*number).to_owned();
             }
@@ -401,13 +596,18 @@ fn apply(text: &str, mutation: &Mutation) -> String {
 }
 
 fn mutated(seed: &'static str) -> impl Strategy<Value = String> {
-    prop::collection::vec(mutation(), 1..6).prop_map(move |ms| ms.iter().fold(seed.to_owned(), |t, m| apply(&t, m)))
+    prop::collection::vec(mutation(), 1..6)
+        .prop_map(move |ms| ms.iter().fold(seed.to_owned(), |t, m| apply(&t, m)))
 }
 
 fn soup() -> impl Strategy<Value = String> {
     use prop::sample::select;
-    prop::collection::vec((select(TOKENS), select(SEPARATORS)), 0..120)
-        .prop_map(|parts| parts.into_iter().flat_map(|(t, s)| [t, s]).collect::<String>())
+    prop::collection::vec((select(TOKENS), select(SEPARATORS)), 0..120).prop_map(|parts| {
+        parts
+            .into_iter()
+            .flat_map(|(t, s)| [t, s])
+            .collect::<String>()
+    })
 }
 
 /// Token soup placed in a hole of the paper example or of `Planar2`.
@@ -418,17 +618,22 @@ fn soup_in_context() -> impl Strategy<Value = String> {
         .map(|h| (PAPER, *h))
         .chain(PLANAR2_HOLES.iter().map(|h| (PLANAR2, *h)))
         .collect();
-    (select(holes), prop::collection::vec((select(TOKENS), select(SEPARATORS)), 0..30)).prop_map(
-        |((text, hole), parts)| {
+    (
+        select(holes),
+        prop::collection::vec((select(TOKENS), select(SEPARATORS)), 0..30),
+    )
+        .prop_map(|((text, hole), parts)| {
             let filling: String = parts.into_iter().flat_map(|(t, s)| [t, s]).collect();
             text.replacen(hole, &filling, 1)
-        },
-    )
+        })
 }
 
 fn random_bytes() -> impl Strategy<Value = String> {
-    prop::collection::vec(prop_oneof![any::<u8>(), prop::sample::select(INTERESTING_BYTES)], 0..600)
-        .prop_map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
+    prop::collection::vec(
+        prop_oneof![any::<u8>(), prop::sample::select(INTERESTING_BYTES)],
+        0..600,
+    )
+    .prop_map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
 }
 
 // ---------------------------------------------------- valid scenarios --
@@ -518,47 +723,92 @@ fn weight(rng: &mut Rng, n: usize) -> String {
             format!("diag({})", entries.join(", "))
         }
         _ => {
-            let mut m = vec![vec![0.0; n]; n];
+            let mut off_diagonal = std::collections::BTreeMap::new();
             for i in 0..n {
                 for j in i + 1..n {
-                    let v = (rng.range(-1.0, 1.0) * 100.0).round() / 100.0;
-                    m[i][j] = v;
-                    m[j][i] = v;
+                    off_diagonal.insert((i, j), (rng.range(-1.0, 1.0) * 100.0).round() / 100.0);
                 }
-                m[i][i] = (n as f64) * 2.0 + (rng.range(0.0, 10.0) * 100.0).round() / 100.0;
             }
-            let rows: Vec<String> = m
-                .iter()
-                .map(|row| format!("[{}]", row.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ")))
+            let diagonal: Vec<f64> = (0..n)
+                .map(|_| (n as f64) * 2.0 + (rng.range(0.0, 10.0) * 100.0).round() / 100.0)
+                .collect();
+            let entry = |i: usize, j: usize| {
+                if i == j {
+                    diagonal[i]
+                } else {
+                    off_diagonal[&(i.min(j), i.max(j))]
+                }
+            };
+            let rows: Vec<String> = (0..n)
+                .map(|i| {
+                    let cells: Vec<String> = (0..n).map(|j| format!("{}", entry(i, j))).collect();
+                    format!("[{}]", cells.join(", "))
+                })
                 .collect();
             format!("[{}]", rows.join(", "))
         }
     }
 }
 
+/// A model the generated scenarios use, and its parameters by kind.
+#[derive(Clone, Copy)]
+struct ModelChoice {
+    /// The model's declaration, or the `use` that imports it.
+    header: &'static str,
+    name: &'static str,
+    joints: &'static [&'static str],
+    masses: &'static [&'static str],
+    lengths: &'static [&'static str],
+}
+
 /// A valid scenario built from `seed`: its text, robot count, joint count
 /// and edge count.
 fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
     let rng = &mut Rng(seed);
-    // (header, model name, joints, masses, lengths)
-    let models: [(&str, &str, &[&str], &[&str], &[&str]); 4] = [
-        (PENDULUM, "Pendulum", &["q"], &["m"], &["l"]),
-        ("use std::planar2::Planar2\n", "Planar2", &["q1", "q2"], &["m1", "m2"], &["l1", "l2", "lc1", "lc2"]),
-        ("use std::planar2\n", "Planar2", &["q1", "q2"], &["m1", "m2"], &["l1", "l2", "lc1", "lc2"]),
-        (
-            "use std::planar3::Planar3\n",
-            "Planar3",
-            &["q1", "q2", "q3"],
-            &["m1", "m2", "m3"],
-            &["l1", "l2", "l3", "lc1", "lc2", "lc3"],
-        ),
+    let models = [
+        ModelChoice {
+            header: PENDULUM,
+            name: "Pendulum",
+            joints: &["q"],
+            masses: &["m"],
+            lengths: &["l"],
+        },
+        ModelChoice {
+            header: "use std::planar2::Planar2\n",
+            name: "Planar2",
+            joints: &["q1", "q2"],
+            masses: &["m1", "m2"],
+            lengths: &["l1", "l2", "lc1", "lc2"],
+        },
+        ModelChoice {
+            header: "use std::planar2\n",
+            name: "Planar2",
+            joints: &["q1", "q2"],
+            masses: &["m1", "m2"],
+            lengths: &["l1", "l2", "lc1", "lc2"],
+        },
+        ModelChoice {
+            header: "use std::planar3::Planar3\n",
+            name: "Planar3",
+            joints: &["q1", "q2", "q3"],
+            masses: &["m1", "m2", "m3"],
+            lengths: &["l1", "l2", "l3", "lc1", "lc2", "lc3"],
+        },
     ];
-    let (header, model, joints, masses, lengths) = *rng.pick(&models);
+    let ModelChoice {
+        header,
+        name: model,
+        joints,
+        masses,
+        lengths,
+    } = *rng.pick(&models);
     let n = joints.len();
     let robots = 2 + rng.below(7);
     let prefix = *rng.pick(&["arm", "r", "robot_", "Arm", "unit_"]);
     let names: Vec<String> = (0..robots).map(|i| format!("{prefix}{}", i + 1)).collect();
-    let sep = |rng: &mut Rng| (*rng.pick(&["\n  ", " ", "\n\n  ", " /* note */ ", " // note\n  "])).to_owned();
+    let sep = |rng: &mut Rng| {
+        (*rng.pick(&["\n  ", " ", "\n\n  ", " /* note */ ", " // note\n  "])).to_owned()
+    };
 
     let mut items: Vec<String> = Vec::new();
     for name in &names {
@@ -584,14 +834,19 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
             body.push(format!("x0 = [{}]", x0.join(", ")));
         }
         if rng.chance(0.3) {
-            let dx0: Vec<String> = (0..n).map(|_| format!("{} rad/s", num(rng.range(-1.0, 1.0)))).collect();
+            let dx0: Vec<String> = (0..n)
+                .map(|_| format!("{} rad/s", num(rng.range(-1.0, 1.0))))
+                .collect();
             body.push(format!("dx0 = [{}]", dx0.join(", ")));
         }
         if rng.chance(0.3) {
             body.push(format!("limit {} in [-180, 180] deg", rng.pick(joints)));
         }
         if rng.chance(0.2) {
-            body.push(format!("controller {{ gamma = {} }}", num(rng.range(0.2, 2.0))));
+            body.push(format!(
+                "controller {{ gamma = {} }}",
+                num(rng.range(0.2, 2.0))
+            ));
         }
         let mut text = format!("robot {name}: {model} {{");
         for b in body {
@@ -608,7 +863,13 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
     for i in (1..robots).rev() {
         order.swap(i, rng.below(i + 1));
     }
-    let listed = |order: &[usize]| order.iter().map(|&i| names[i].as_str()).collect::<Vec<_>>().join(", ");
+    let listed = |order: &[usize]| {
+        order
+            .iter()
+            .map(|&i| names[i].as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let edges = match rng.below(5) {
         0 => {
             items.push(format!("graph complete({})", listed(&order)));
@@ -638,7 +899,10 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
                     set.insert((a.min(b), a.max(b)));
                 }
             }
-            let chains: Vec<String> = set.iter().map(|(a, b)| format!("{} -- {}", names[*a], names[*b])).collect();
+            let chains: Vec<String> = set
+                .iter()
+                .map(|(a, b)| format!("{} -- {}", names[*a], names[*b]))
+                .collect();
             if rng.chance(0.5) {
                 items.push(format!("graph {{ {} }}", chains.join(&sep(rng))));
             } else {
@@ -660,7 +924,10 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
         controller.push("margin = 1e-6".to_owned());
     }
     if rng.chance(0.3) {
-        controller.push(format!("objective = {}", rng.pick(&["feasible", "min_gamma", "max_sync_gain"])));
+        controller.push(format!(
+            "objective = {}",
+            rng.pick(&["feasible", "min_gamma", "max_sync_gain"])
+        ));
     }
     let mut text = "controller {".to_owned();
     for c in controller {
@@ -671,8 +938,16 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
 
     let reference: Vec<String> = (0..n)
         .map(|_| match rng.below(4) {
-            0 => format!("{} deg * sin(2 * pi * t / {} s)", num(rng.range(1.0, 60.0)), num(rng.range(0.5, 5.0))),
-            1 => format!("{} rad * cos({} rad/s * t)", num(rng.range(0.1, 1.0)), num(rng.range(0.5, 5.0))),
+            0 => format!(
+                "{} deg * sin(2 * pi * t / {} s)",
+                num(rng.range(1.0, 60.0)),
+                num(rng.range(0.5, 5.0))
+            ),
+            1 => format!(
+                "{} rad * cos({} rad/s * t)",
+                num(rng.range(0.1, 1.0)),
+                num(rng.range(0.5, 5.0))
+            ),
             2 => "0 deg".to_owned(),
             _ => format!("{} deg", num(rng.range(-90.0, 90.0))),
         })
@@ -793,14 +1068,22 @@ fn paper_with_reference(reference: &str) -> String {
 }
 
 fn assert_code(outcome: &Outcome, code: &str, input: &str) {
-    assert!(outcome.has(code), "expected `{code}`, got {outcome:?} for {}", excerpt(input));
+    assert!(
+        outcome.has(code),
+        "expected `{code}`, got {outcome:?} for {}",
+        excerpt(input)
+    );
 }
 
 #[test]
 fn ten_thousand_open_brackets_are_too_deep() {
     for open in ["(", "[", "{", "([{"] {
         let brackets = open.repeat(10_000);
-        for text in [brackets.clone(), paper_with_reference(&brackets), format!("model M {brackets}")] {
+        for text in [
+            brackets.clone(),
+            paper_with_reference(&brackets),
+            format!("model M {brackets}"),
+        ] {
             let outcome = examine_on_small_stack(text.clone());
             assert_code(&outcome, "sync::syntax::too_deep", &text);
         }
@@ -821,7 +1104,11 @@ fn ten_thousand_balanced_brackets_are_too_deep() {
 #[test]
 fn brackets_just_inside_the_nesting_limit_are_accepted() {
     let depth = syncc::syntax::MAX_NESTING - 3; // `scenario {`, the list, the call
-    let reference = format!("[{}40 deg{} * sin(t / 1 s), 0 deg]", "(".repeat(depth), ")".repeat(depth));
+    let reference = format!(
+        "[{}40 deg{} * sin(t / 1 s), 0 deg]",
+        "(".repeat(depth),
+        ")".repeat(depth)
+    );
     let text = paper_with_reference(&reference);
     let outcome = examine_on_small_stack(text.clone());
     assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
@@ -878,8 +1165,16 @@ fn ten_thousand_operator_chains_are_too_deep() {
 fn operators_inside_deep_brackets_are_clean_on_a_small_stack() {
     let per_level = 20;
     let levels = 20;
-    let negations = format!("[{}1 deg{}, 0 deg]", format!("{}(", "- ".repeat(per_level)).repeat(levels), ")".repeat(levels));
-    let powers = format!("[1 deg * {}1{}, 0 deg]", format!("{}(", "2^".repeat(per_level)).repeat(levels), ")".repeat(levels));
+    let negations = format!(
+        "[{}1 deg{}, 0 deg]",
+        format!("{}(", "- ".repeat(per_level)).repeat(levels),
+        ")".repeat(levels)
+    );
+    let powers = format!(
+        "[1 deg * {}1{}, 0 deg]",
+        format!("{}(", "2^".repeat(per_level)).repeat(levels),
+        ")".repeat(levels)
+    );
     for reference in [negations, powers] {
         let text = paper_with_reference(&reference);
         // 400 levels of expression tree: within the lowering's depth limit.
@@ -906,7 +1201,9 @@ fn twenty_thousand_robots_check() {
     let text = many_robots(20_000);
     assert!(text.len() > 1_900_000, "{} bytes", text.len());
     match must_examine(&text) {
-        Outcome::Checked { summary, .. } => assert!(summary.contains("robots      20000 with 1 joints each")),
+        Outcome::Checked { summary, .. } => {
+            assert!(summary.contains("robots      20000 with 1 joints each"))
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -949,7 +1246,11 @@ fn unterminated_comments_and_strings_are_clean() {
     ];
     for text in cases {
         let outcome = examine_on_small_stack(text.clone());
-        assert!(matches!(outcome, Outcome::Failed { .. }), "{outcome:?} for {}", excerpt(&text));
+        assert!(
+            matches!(outcome, Outcome::Failed { .. }),
+            "{outcome:?} for {}",
+            excerpt(&text)
+        );
     }
     // A line comment needs no newline at the end of the file.
     let outcome = must_examine(&format!("{PAPER}// last line"));
@@ -963,8 +1264,8 @@ fn nul_bytes_are_clean_errors() {
         "\0".repeat(10_000),
         format!("\0{PAPER}"),
         format!("{PAPER}\0"),
-        PAPER.replacen("arm2", "arm\02", 1),
-        PAPER.replacen("0.45", "0.4\05", 1),
+        PAPER.replacen("arm2", "arm\u{0}2", 1),
+        PAPER.replacen("0.45", "0.4\u{0}5", 1),
     ];
     for text in cases {
         let outcome = must_examine(&text);
@@ -989,8 +1290,14 @@ fn byte_order_mark_is_whitespace() {
 #[test]
 fn crlf_line_endings_check_like_lf() {
     let crlf = PAPER.replace('\n', "\r\n");
-    let (Outcome::Checked { summary: with_crlf, .. }, Outcome::Checked { summary: with_lf, .. }) =
-        (must_examine(&crlf), must_examine(PAPER))
+    let (
+        Outcome::Checked {
+            summary: with_crlf, ..
+        },
+        Outcome::Checked {
+            summary: with_lf, ..
+        },
+    ) = (must_examine(&crlf), must_examine(PAPER))
     else {
         panic!("the paper example with CRLF line endings does not check");
     };
@@ -1013,13 +1320,25 @@ fn non_ascii_names_are_clean_syntax_errors() {
         let outcome = must_examine(&text);
         assert_code(&outcome, "sync::syntax::unexpected", &text);
     }
-    for (from, to) in [("kg", "㎏"), ("deg", "°"), ("*", "×"), ("= 11 kg", "= −11 kg"), ("0.45", "０.45")] {
+    for (from, to) in [
+        ("kg", "㎏"),
+        ("deg", "°"),
+        ("*", "×"),
+        ("= 11 kg", "= −11 kg"),
+        ("0.45", "０.45"),
+    ] {
         let text = PAPER.replacen(from, to, 1);
         let outcome = must_examine(&text);
-        assert!(matches!(outcome, Outcome::Failed { .. }), "{outcome:?} for {from} -> {to}");
+        assert!(
+            matches!(outcome, Outcome::Failed { .. }),
+            "{outcome:?} for {from} -> {to}"
+        );
     }
     // Non-ASCII text in comments is fine, and `±` is part of the language.
-    let text = format!("// Größe ± λ 😀\n{}", PAPER.replacen("in [10, 12] kg", "± 1 kg", 1));
+    let text = format!(
+        "// Größe ± λ 😀\n{}",
+        PAPER.replacen("in [10, 12] kg", "± 1 kg", 1)
+    );
     assert!(matches!(must_examine(&text), Outcome::Checked { .. }));
 }
 
@@ -1027,7 +1346,9 @@ fn non_ascii_names_are_clean_syntax_errors() {
 fn empty_and_blank_files_are_empty_libraries() {
     for text in ["", " ", "\n\n", "// only a comment", "/* */", "\u{feff}"] {
         match must_examine(text) {
-            Outcome::Checked { summary, .. } => assert!(summary.starts_with("checked model library")),
+            Outcome::Checked { summary, .. } => {
+                assert!(summary.starts_with("checked model library"))
+            }
             other => panic!("{other:?} for {text:?}"),
         }
     }
@@ -1040,7 +1361,10 @@ fn odd_numbers_are_clean() {
         ("99999999999999999999999999999999", None),
         ("1e-400", None),
         ("0.0000000000000000000000000000000000000000000001", None),
-        ("1e99999999999999999999", Some("sync::syntax::number_out_of_range")),
+        (
+            "1e99999999999999999999",
+            Some("sync::syntax::number_out_of_range"),
+        ),
     ] {
         let text = PAPER.replacen("0.45 m   est", &format!("{number} m   est"), 1);
         let outcome = must_examine(&text);
@@ -1064,7 +1388,11 @@ fn odd_numbers_are_clean() {
 /// A two-joint model whose inertia uses `let` number `lets` of a chain in
 /// which each `let` refers to the previous one `uses` times.
 fn let_chain_model(joints: &[&str], lets: usize, uses: usize) -> String {
-    let mut text = format!("model M {{\n  joints {}\n  param m: kg\n  let a0 = {}\n", joints.join(", "), joints[0]);
+    let mut text = format!(
+        "model M {{\n  joints {}\n  param m: kg\n  let a0 = {}\n",
+        joints.join(", "),
+        joints[0]
+    );
     for i in 1..=lets {
         let terms = vec![format!("a{}", i - 1); uses].join(" + ");
         text += &format!("  let a{i} = {terms} + {}\n", joints[joints.len() - 1]);
@@ -1073,7 +1401,15 @@ fn let_chain_model(joints: &[&str], lets: usize, uses: usize) -> String {
     let n = joints.len();
     let rows: Vec<String> = (0..n)
         .map(|i| {
-            let cells: Vec<String> = (0..n).map(|j| if i == j { "m * 1 m^2".to_owned() } else { entry.clone() }).collect();
+            let cells: Vec<String> = (0..n)
+                .map(|j| {
+                    if i == j {
+                        "m * 1 m^2".to_owned()
+                    } else {
+                        entry.clone()
+                    }
+                })
+                .collect();
             format!("[{}]", cells.join(", "))
         })
         .collect();
@@ -1085,7 +1421,10 @@ fn let_chain_model(joints: &[&str], lets: usize, uses: usize) -> String {
     } else {
         text += &format!("  inertia = [{}]\n", rows.join(", "));
     }
-    text += &format!("  coriolis = [{}]\n  gravity = [{gravity}]\n}}\n", coriolis.join(", "));
+    text += &format!(
+        "  coriolis = [{}]\n  gravity = [{gravity}]\n}}\n",
+        coriolis.join(", ")
+    );
     text
 }
 
@@ -1113,9 +1452,15 @@ fn let_chain_that_doubles_checks() {
 #[test]
 fn long_let_chain_checks_on_a_small_stack() {
     let text = let_chain_model(&["q1", "q2"], 2_000, 1);
-    assert!(matches!(examine_on_small_stack(text), Outcome::Checked { .. }));
+    assert!(matches!(
+        examine_on_small_stack(text),
+        Outcome::Checked { .. }
+    ));
     let text = let_chain_model(&["q"], 5_000, 1);
-    assert!(matches!(examine_on_small_stack(text), Outcome::Checked { .. }));
+    assert!(matches!(
+        examine_on_small_stack(text),
+        Outcome::Checked { .. }
+    ));
 }
 
 /// BUG: `diag(a1, ..., an)` builds its n × n matrix of checked values before
@@ -1138,12 +1483,20 @@ fn long_diag_is_a_clean_error() {
 /// names, where the count is still quadratic.
 #[test]
 fn generator_with_repeated_names_is_a_clean_error() {
-    let names = vec!["arm1", "arm2"].repeat(10).join(", ");
-    let text = PAPER.replacen("complete(arm1, arm2, arm3)", &format!("complete({names})"), 1);
+    let names = ["arm1", "arm2"].repeat(10).join(", ");
+    let text = PAPER.replacen(
+        "complete(arm1, arm2, arm3)",
+        &format!("complete({names})"),
+        1,
+    );
     let outcome = must_examine(&text);
     assert_code(&outcome, "sync::check::self_loop", &text);
     assert_code(&outcome, "sync::check::duplicate_edge", &text);
-    assert!(outcome.codes().len() > 100, "{} diagnostics", outcome.codes().len());
+    assert!(
+        outcome.codes().len() > 100,
+        "{} diagnostics",
+        outcome.codes().len()
+    );
 }
 
 /// BUG: labels carry no file of their own (miette shows them in the file of
@@ -1159,14 +1512,22 @@ fn generator_with_repeated_names_is_a_clean_error() {
 fn model_declared_again_after_an_import_is_a_clean_error() {
     let text = "use std::planar2::Planar2\nmodel Planar2 { joints q }\n";
     let (sources, result) = check_text("case.sync", text, &MemoryFiles::default());
-    let Err(problems) = result else { panic!("a duplicate model checked") };
+    let Err(problems) = result else {
+        panic!("a duplicate model checked")
+    };
     let duplicate = problems
         .iter()
-        .find(|p| p.code().is_some_and(|c| c.to_string() == "sync::check::duplicate"))
+        .find(|p| {
+            p.code()
+                .is_some_and(|c| c.to_string() == "sync::check::duplicate")
+        })
         .unwrap_or_else(|| panic!("no duplicate in {problems:?}"));
     assert_eq!(duplicate.span().source, SourceId(0));
     assert!(duplicate.span().end as usize <= text.len());
-    let items: Vec<(&dyn Diagnostic, Span)> = problems.iter().map(|p| (p as &dyn Diagnostic, p.span())).collect();
+    let items: Vec<(&dyn Diagnostic, Span)> = problems
+        .iter()
+        .map(|p| (p as &dyn Diagnostic, p.span()))
+        .collect();
     let rendered = render(&items, &sources, "case.sync", RenderOptions::default());
     assert!(rendered.contains("sync::check::duplicate"), "{rendered}");
 }
@@ -1183,7 +1544,10 @@ fn case_path(relative: &str) -> String {
 /// unless `env` sets them; stdout and stderr are pipes, not terminals.
 fn syncc(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
     let mut command = Command::new(env!("CARGO_BIN_EXE_syncc"));
-    command.args(args).env_remove("NO_COLOR").env_remove("COLUMNS");
+    command
+        .args(args)
+        .env_remove("NO_COLOR")
+        .env_remove("COLUMNS");
     for (k, v) in env {
         command.env(k, v);
     }
@@ -1214,7 +1578,10 @@ fn binary_checks_the_paper_example_with_exit_code_0() {
     let stdout = text_of(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{}", text_of(&out.stderr));
     assert!(stdout.contains("checked scenario `paper`"), "{stdout}");
-    assert!(stdout.contains("robots      3 with 2 joints each"), "{stdout}");
+    assert!(
+        stdout.contains("robots      3 with 2 joints each"),
+        "{stdout}"
+    );
     assert!(out.stderr.is_empty(), "{}", text_of(&out.stderr));
 }
 
@@ -1243,7 +1610,12 @@ fn binary_exit_code_is_the_worst_of_its_files() {
     let malformed = case_path("tests/cases/robustness/malformed.sync");
     let out = syncc(&["check", &paper, &malformed, &paper], &[]);
     assert_eq!(out.status.code(), Some(1));
-    assert_eq!(text_of(&out.stdout).matches("checked scenario `paper`").count(), 2);
+    assert_eq!(
+        text_of(&out.stdout)
+            .matches("checked scenario `paper`")
+            .count(),
+        2
+    );
 }
 
 #[test]
@@ -1252,7 +1624,10 @@ fn binary_warnings_fail_only_with_deny_warnings() {
     let out = syncc(&["check", &path], &[]);
     let stderr = text_of(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("sync::check::true_value_outside_interval"), "{stderr}");
+    assert!(
+        stderr.contains("sync::check::true_value_outside_interval"),
+        "{stderr}"
+    );
     assert!(text_of(&out.stdout).contains("warnings    1"));
     let out = syncc(&["check", "--deny-warnings", &path], &[]);
     assert_eq!(out.status.code(), Some(1));
@@ -1277,12 +1652,24 @@ fn binary_colours_only_when_asked_or_on_a_terminal() {
 /// terminal is util-linux `script`'s pseudo-terminal.
 #[test]
 fn binary_honours_no_color_on_a_terminal() {
-    let has_script = Command::new("script").arg("--version").output().is_ok_and(|o| o.status.success());
-    assert!(has_script, "this test needs util-linux `script` for a pseudo-terminal");
-    let command = format!("{} check {}", env!("CARGO_BIN_EXE_syncc"), case_path("tests/cases/robustness/malformed.sync"));
+    let has_script = Command::new("script")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        has_script,
+        "this test needs util-linux `script` for a pseudo-terminal"
+    );
+    let command = format!(
+        "{} check {}",
+        env!("CARGO_BIN_EXE_syncc"),
+        case_path("tests/cases/robustness/malformed.sync")
+    );
     let on_terminal = |no_color: Option<&str>| {
         let mut script = Command::new("script");
-        script.args(["-qec", &command, "/dev/null"]).env_remove("NO_COLOR");
+        script
+            .args(["-qec", &command, "/dev/null"])
+            .env_remove("NO_COLOR");
         if let Some(v) = no_color {
             script.env("NO_COLOR", v);
         }
@@ -1291,9 +1678,15 @@ fn binary_honours_no_color_on_a_terminal() {
         text_of(&out.stdout)
     };
     let coloured = on_terminal(None);
-    assert!(coloured.contains(ESCAPE), "no colour on a terminal: {coloured:?}");
+    assert!(
+        coloured.contains(ESCAPE),
+        "no colour on a terminal: {coloured:?}"
+    );
     assert!(coloured.contains("sync::syntax::unexpected"));
     let plain = on_terminal(Some("1"));
-    assert!(!plain.contains(ESCAPE), "colour despite NO_COLOR: {plain:?}");
+    assert!(
+        !plain.contains(ESCAPE),
+        "colour despite NO_COLOR: {plain:?}"
+    );
     assert!(plain.contains("sync::syntax::unexpected"));
 }
