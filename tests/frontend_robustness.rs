@@ -1002,8 +1002,18 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
 
 // --------------------------------------------------------- properties --
 
+/// The case count of a property: `default`, or `SYNCC_ROBUSTNESS_CASES` for
+/// a longer run (`SYNCC_ROBUSTNESS_CASES=100000 cargo test --release --test
+/// frontend_robustness`).
+fn cases(default: u32) -> u32 {
+    std::env::var("SYNCC_ROBUSTNESS_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 384, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(512), ..ProptestConfig::default() })]
 
     /// Random bytes, decoded lossily.
     #[test]
@@ -1026,7 +1036,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(384), ..ProptestConfig::default() })]
 
     /// Token and byte edits of the paper example.
     #[test]
