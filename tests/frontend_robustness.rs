@@ -94,6 +94,36 @@ fn span_in_file(span: Span, sources: &SourceMap, what: &str) -> Result<(), Strin
     Ok(())
 }
 
+/// Codes known to hold spans of two files (see
+/// `model_declared_again_after_an_import_is_a_clean_error`); every other
+/// problem's spans lie in one file.
+const KNOWN_CROSS_FILE: &[&str] = &["sync::check::duplicate"];
+
+/// Every `Span { source: SourceId(s), start: a, end: b }` in a `Debug` text:
+/// the spans a problem carries, whatever its variant.
+fn spans_in(debug: &str) -> Vec<Span> {
+    let marker = "Span { source: SourceId(";
+    let mut out = Vec::new();
+    let mut rest = debug;
+    while let Some(at) = rest.find(marker) {
+        rest = &rest[at + marker.len()..];
+        let numbers: Vec<u32> = rest
+            .split(|c: char| !c.is_ascii_digit())
+            .filter(|p| !p.is_empty())
+            .take(3)
+            .filter_map(|p| p.parse().ok())
+            .collect();
+        if let [source, start, end] = numbers[..] {
+            out.push(Span {
+                source: SourceId(source),
+                start,
+                end,
+            });
+        }
+    }
+    out
+}
+
 /// Checks one problem's code, main span and labels; returns its code.
 fn verify_problem(
     problem: &FrontendError,
@@ -123,7 +153,15 @@ fn verify_problem(
         ));
     }
     // Labels carry no file of their own: miette shows them in the file of
-    // the main span, so they must lie inside that file.
+    // the main span, so every span of the problem must be in that file.
+    for other in spans_in(&format!("{problem:?}")) {
+        if other.source != span.source && !KNOWN_CROSS_FILE.contains(&code.as_str()) {
+            return Err(format!("`{code}` holds spans in two files: {problem:?}"));
+        }
+        if other.source == span.source {
+            span_in_file(other, sources, &format!("a span of `{code}`"))?;
+        }
+    }
     let file_len = sources.get(span.source).map_or(0, |f| f.text.len());
     for label in problem.labels().into_iter().flatten() {
         let end = label.offset() + label.len();
@@ -169,9 +207,12 @@ fn verify_render(
 /// Checks `text` as `case.sync` and verifies every robustness invariant;
 /// `Err` says which one failed.
 fn examine(text: &str) -> Result<Outcome, String> {
-    let run = catch_unwind(AssertUnwindSafe(|| {
-        check_text("case.sync", text, &MemoryFiles::default())
-    }));
+    examine_with(text, &MemoryFiles::default())
+}
+
+/// [`examine`] with `files` importable.
+fn examine_with(text: &str, files: &MemoryFiles) -> Result<Outcome, String> {
+    let run = catch_unwind(AssertUnwindSafe(|| check_text("case.sync", text, files)));
     let (sources, result) = match run {
         Ok(r) => r,
         Err(payload) => {
@@ -471,6 +512,18 @@ const PLANAR2_HOLES: &[&str] = &[
     "9.8 m/s^2",
     "param m1: kg",
     "[h * q1', 0 kg m^2/s]",
+];
+
+/// First lines for an imported library: cycles, self-imports, missing files.
+const LIBRARY_IMPORTS: &[&str] = &[
+    "",
+    "use \"../case.sync\"\n",
+    "use \"./planar2.sync\"\n",
+    "use \"planar2.sync\"\n",
+    "use \"./missing.sync\"\n",
+    "use std::planar2\n",
+    "use std::planar2::Planar2\n",
+    "scenario inner {}\n",
 ];
 
 /// Splits `text` into tokens that concatenate back to it: runs of word
@@ -1048,6 +1101,21 @@ proptest! {
     #[test]
     fn mutated_planar2_gives_clean_diagnostics(text in mutated(PLANAR2)) {
         must_examine(&text);
+    }
+
+    /// The paper example importing a mutated copy of `Planar2` from a user
+    /// file, which may itself import the root, itself or a missing file:
+    /// diagnostics in imported files must point into them.
+    #[test]
+    fn mutated_imported_file_gives_clean_diagnostics(
+        library in mutated(PLANAR2),
+        import in prop::sample::select(LIBRARY_IMPORTS),
+    ) {
+        let root = PAPER.replacen("use std::planar2::Planar2", "use \"./lib/planar2.sync\"", 1);
+        let files = MemoryFiles(vec![("lib/planar2.sync".to_owned(), format!("{import}{library}"))]);
+        if let Err(why) = examine_with(&root, &files) {
+            prop_assert!(false, "{why}\nimported file: {}", excerpt(&format!("{import}{library}")));
+        }
     }
 
     /// Valid scenarios built structurally (random robot counts, graphs,
@@ -1699,4 +1767,34 @@ fn binary_honours_no_color_on_a_terminal() {
         "colour despite NO_COLOR: {plain:?}"
     );
     assert!(plain.contains("sync::syntax::unexpected"));
+}
+
+/// The CLI passes `COLUMNS` through as the width; any width renders.
+#[test]
+fn any_render_width_renders() {
+    let text = std::fs::read_to_string(case_path("tests/cases/robustness/malformed.sync"))
+        .expect("reading the case");
+    let (sources, result) = check_text("case.sync", &text, &MemoryFiles::default());
+    let problems = result.err().expect("the case is malformed");
+    let items: Vec<(&dyn Diagnostic, Span)> = problems
+        .iter()
+        .map(|p| (p as &dyn Diagnostic, p.span()))
+        .collect();
+    for width in [0, 1, 2, 10, 80, 100_000, usize::MAX] {
+        for color in [false, true] {
+            let rendered = render(
+                &items,
+                &sources,
+                "case.sync",
+                RenderOptions { width, color },
+            );
+            assert!(!rendered.is_empty(), "width {width}");
+            if width >= 40 {
+                assert!(
+                    rendered.contains("sync::syntax::unexpected"),
+                    "width {width}:\n{rendered}"
+                );
+            }
+        }
+    }
 }
