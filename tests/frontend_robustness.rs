@@ -1775,7 +1775,7 @@ fn any_render_width_renders() {
     let text = std::fs::read_to_string(case_path("tests/cases/robustness/malformed.sync"))
         .expect("reading the case");
     let (sources, result) = check_text("case.sync", &text, &MemoryFiles::default());
-    let problems = result.err().expect("the case is malformed");
+    let problems = result.expect_err("the case is malformed");
     let items: Vec<(&dyn Diagnostic, Span)> = problems
         .iter()
         .map(|p| (p as &dyn Diagnostic, p.span()))
