@@ -1055,18 +1055,27 @@ fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
 
 // --------------------------------------------------------- properties --
 
-/// The case count of a property: `default`, or `SYNCC_ROBUSTNESS_CASES` for
-/// a longer run (`SYNCC_ROBUSTNESS_CASES=100000 cargo test --release --test
-/// frontend_robustness`).
-fn cases(default: u32) -> u32 {
-    std::env::var("SYNCC_ROBUSTNESS_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+/// The configuration of a property: `default_cases` cases from a fixed
+/// seed, so that the suite is deterministic. `SYNCC_ROBUSTNESS_CASES` and
+/// `SYNCC_ROBUSTNESS_SEED` change them for a longer or different run, e.g.
+/// `SYNCC_ROBUSTNESS_CASES=200000 cargo test --release --test
+/// frontend_robustness`. Failures are not persisted: the message holds the
+/// input.
+fn config(default_cases: u32) -> ProptestConfig {
+    let var = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
+    ProptestConfig {
+        cases: var("SYNCC_ROBUSTNESS_CASES")
+            .map_or(default_cases, |c| u32::try_from(c).unwrap_or(u32::MAX)),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            var("SYNCC_ROBUSTNESS_SEED").unwrap_or(0x5eed_5ca1e),
+        ),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(512), ..ProptestConfig::default() })]
+    #![proptest_config(config(512))]
 
     /// Random bytes, decoded lossily.
     #[test]
@@ -1089,7 +1098,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(384), ..ProptestConfig::default() })]
+    #![proptest_config(config(384))]
 
     /// Token and byte edits of the paper example.
     #[test]
@@ -1575,6 +1584,29 @@ fn generator_with_repeated_names_is_a_clean_error() {
         "{} diagnostics",
         outcome.codes().len()
     );
+}
+
+/// BUG: a derivative of a name that is not a joint but is in scope
+/// otherwise (`pi'`, or `t'` in a reference) fails without a diagnostic:
+/// `Checker::value` resolves the name, drops it and returns `None` without
+/// pushing an error. The paper example with `2 * pi' * t / 1 s` in its
+/// reference makes `syncc check` print "`paper.sync`: 0 warnings" and exit
+/// 1; a model library whose inertia uses `pi'` checks (exit 0) with the
+/// model silently missing from its summary. Found by
+/// `mutated_paper_example_gives_clean_diagnostics` after 195,059 cases.
+/// Asserted here: the scenario does not check, and nothing panics.
+#[test]
+fn derivative_of_pi_or_time_does_not_check() {
+    for reference in [
+        "[40 deg * sin(2 * pi' * t / 1 s), 0 deg]",
+        "[40 deg * sin(2 * pi * t' / 1 s), 0 deg]",
+    ] {
+        let text = paper_with_reference(reference);
+        let (_, result) = check_text("case.sync", &text, &MemoryFiles::default());
+        assert!(result.is_err(), "{reference}");
+    }
+    let library = "model M {\n joints q\n param m: kg\n inertia = [[m * 1 m^2 * pi']]\n coriolis = [[0]]\n gravity = [0 N m]\n}\n";
+    must_examine(library);
 }
 
 /// BUG: labels carry no file of their own (miette shows them in the file of
