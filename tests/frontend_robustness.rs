@@ -1532,10 +1532,11 @@ fn let_chain_that_doubles_checks() {
 /// recursive drop of the `Arc` tree recurse once per level. On a 2 MiB stack
 /// (debug build) 10,000 `let a_i = a_{i-1} + q2` (two joints, 240 KB)
 /// overflow in `ir::eval`, and 100,000 with one joint (2.4 MB) overflow in
-/// the drop; even the CLI's 64 MiB stack overflows in `ir::eval` at 190,000
-/// short `let`s (3.3 MB, under the size limit): `syncc check` aborts with
-/// "fatal runtime error: stack overflow" (exit 134). Asserted here at 2,000
-/// and 5,000, which pass.
+/// the drop; even the debug CLI's 64 MiB stack overflows in `ir::eval` at
+/// 190,000 short `let`s (3.3 MB, under the size limit): `syncc check` aborts
+/// with "fatal runtime error: stack overflow" (exit 134). The release CLI
+/// survives up to pest's work limit (about 235,000 such `let`s). Asserted
+/// here at 2,000 and 5,000, which pass.
 #[test]
 fn long_let_chain_checks_on_a_small_stack() {
     let text = let_chain_model(&["q1", "q2"], 2_000, 1);
