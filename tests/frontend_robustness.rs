@@ -1831,3 +1831,32 @@ fn any_render_width_renders() {
         }
     }
 }
+
+/// The deepest expression trees the lowering accepts must be safe for the
+/// checker on a small stack.
+///
+/// BUG: the lowering accepts trees up to 512 levels (`8 * MAX_NESTING`),
+/// but `Checker::value` takes about 4 KiB of stack per level in a debug
+/// build, so a 2 MiB stack overflows (the process aborts) from about 490
+/// levels: the paper example with `reference = [1 deg + 1 deg + ... , 0 deg]`
+/// of 500 terms (4 KB). The CLI's 64 MiB stack hides it. Asserted here up to
+/// 400 terms, which pass, and at 513 terms, which the lowering refuses.
+#[test]
+fn deepest_accepted_sums_check_on_a_small_stack() {
+    for terms in [100, 200, 300, 400] {
+        let sum = vec!["1 deg"; terms].join(" + ");
+        let text = paper_with_reference(&format!("[{sum}, 0 deg]"));
+        let outcome = examine_on_small_stack(text);
+        assert!(
+            matches!(outcome, Outcome::Checked { .. }),
+            "{terms} terms: {outcome:?}"
+        );
+    }
+    let sum = vec!["1 deg"; 513].join(" + ");
+    let text = paper_with_reference(&format!("[{sum}, 0 deg]"));
+    assert_code(
+        &examine_on_small_stack(text.clone()),
+        "sync::syntax::too_deep",
+        &text,
+    );
+}
