@@ -1860,3 +1860,28 @@ fn deepest_accepted_sums_check_on_a_small_stack() {
         &text,
     );
 }
+
+/// BUG: `diag::render` gives every diagnostic its own copy of the source
+/// text (`NamedSource::new(name, text.clone())`), so memory and time grow
+/// with errors × file size: a model library of 20,000 lines
+/// `let a_i = zz` (330 KB, one unknown name each) takes 35 s and 5.9 GB in
+/// the release CLI, and a 4 MB file of such lines would need terabytes.
+/// (Each "did you mean" also compares the name with every name in scope.)
+/// Asserted here at 1,000 errors, which is fast.
+#[test]
+fn thousand_errors_render() {
+    let mut text = "model M {\n  joints q\n  param m: kg\n".to_owned();
+    for i in 0..1_000 {
+        text += &format!("  let a{i} = zz\n");
+    }
+    text += "  inertia = [[m * 1 m^2]]\n  coriolis = [[0]]\n  gravity = [0 N m]\n}\n";
+    let outcome = must_examine(&text);
+    assert_eq!(
+        outcome
+            .codes()
+            .iter()
+            .filter(|c| *c == "sync::check::unknown_name")
+            .count(),
+        1_000
+    );
+}
