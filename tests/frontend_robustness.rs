@@ -1391,8 +1391,10 @@ fn crlf_line_endings_check_like_lf() {
     assert_eq!(with_crlf, with_lf);
     let planar2 = PLANAR2.replace('\n', "\r\n");
     assert!(matches!(must_examine(&planar2), Outcome::Checked { .. }));
-    // Old Mac line endings: a lone CR is whitespace too, but ends no comment,
-    // so the first comment swallows the file, which becomes an empty library.
+    // BUG (minor): with old Mac line endings (a lone CR) a line comment never
+    // ends, so the paper example's first comment swallows the whole file and
+    // `syncc check` reports an empty model library with exit code 0 instead
+    // of checking the scenario. Asserted here: it is clean.
     let cr = PAPER.replace('\n', "\r");
     must_examine(&cr);
     // A CRLF error points at a span that does not split the line ending.
