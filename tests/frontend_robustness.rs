@@ -1773,8 +1773,9 @@ fn binary_honours_no_color_on_a_terminal() {
         has_script,
         "this test needs util-linux `script` for a pseudo-terminal"
     );
+    // `script` runs the command through a shell: quote the paths.
     let command = format!(
-        "{} check {}",
+        "'{}' check '{}'",
         env!("CARGO_BIN_EXE_syncc"),
         case_path("tests/cases/robustness/malformed.sync")
     );
