@@ -22,7 +22,7 @@ use syncc::check::{check_text, summary, FrontendError};
 use syncc::diag::{render, RenderOptions};
 use syncc::source::{MemoryFiles, SourceMap};
 use syncc::span::{SourceId, Span};
-use syncc::syntax::MAX_SOURCE_BYTES;
+use syncc::syntax::{SyntaxError, MAX_SOURCE_BYTES};
 
 const PAPER: &str = include_str!("../examples/paper.sync");
 const PLANAR2: &str = include_str!("../stdlib/planar2.sync");
@@ -124,6 +124,30 @@ fn spans_in(debug: &str) -> Vec<Span> {
     out
 }
 
+/// Checks that the token a syntax error says it found is the text its span
+/// covers: "name `x`" covers `x`, "the end of the file" is empty at the end.
+fn found_matches_span(found: &str, span: Span, sources: &SourceMap) -> Result<(), String> {
+    let text = sources.get(span.source).map_or("", |f| f.text.as_str());
+    let covered = text
+        .get(span.start as usize..span.end as usize)
+        .unwrap_or("<not a char range>");
+    let ok = match found {
+        "the end of the file" => covered.is_empty() && span.end as usize == text.len(),
+        "the end of the line" => covered == "\n" || covered == "\r",
+        _ => match (found.find('`'), found.rfind('`')) {
+            (Some(a), Some(b)) if a < b => &found[a + 1..b] == covered,
+            _ => false,
+        },
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "a syntax error says it found {found} but its span covers {covered:?}"
+        ))
+    }
+}
+
 /// Checks one problem's code, main span and labels; returns its code.
 fn verify_problem(
     problem: &FrontendError,
@@ -151,6 +175,9 @@ fn verify_problem(
             "span of `{code}` ends at {} past the root's {root_len} bytes",
             span.end
         ));
+    }
+    if let FrontendError::Syntax(SyntaxError::Unexpected { found, .. }) = problem {
+        found_matches_span(found, span, sources)?;
     }
     // Labels carry no file of their own: miette shows them in the file of
     // the main span, so every span of the problem must be in that file.
