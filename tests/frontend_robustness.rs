@@ -1230,8 +1230,14 @@ fn brackets_just_inside_the_nesting_limit_are_accepted() {
 
 #[test]
 fn hundred_thousand_term_sum_is_clean_on_a_small_stack() {
-    for op in [" + ", " - ", " * ", " / "] {
-        let terms = vec!["1 deg"; 100_000].join(op);
+    for (term, op) in [
+        ("1", " + "),
+        ("1 deg", " + "),
+        ("1 deg", " - "),
+        ("1", "*"),
+        ("1 deg", " / "),
+    ] {
+        let terms = vec![term; 100_000].join(op);
         let text = paper_with_reference(&format!("[{terms}, 0 deg]"));
         let outcome = examine_on_small_stack(text.clone());
         // Left-associative chains make a tree as deep as the chain is long;
