@@ -69,7 +69,32 @@ pub struct Checked {
 
 /// Checks the file `root` of `sources` (already added), loading imports
 /// through `loader`. On failure returns every error and warning, sorted.
+///
+/// The work runs on a thread of its own with a large stack: the front end
+/// recurses over expressions (bounded by the parser's limits), and the
+/// caller's thread may be small (2 MiB for a test).
 pub fn check(
+    sources: &mut SourceMap,
+    root: SourceId,
+    loader: &dyn SourceLoader,
+) -> Result<Checked, Vec<FrontendError>> {
+    const FRONT_END_STACK: usize = 256 * 1024 * 1024;
+    std::thread::scope(|scope| {
+        let worker = std::thread::Builder::new()
+            .name("syncc-front-end".to_owned())
+            .stack_size(FRONT_END_STACK)
+            .spawn_scoped(scope, || check_on_this_thread(sources, root, loader));
+        match worker.map(|w| w.join()) {
+            Ok(Ok(result)) => result,
+            _ => Err(vec![FrontendError::Syntax(SyntaxError::Internal {
+                span: Span::file_start(root),
+                detail: "the front end's thread could not run".to_owned(),
+            })]),
+        }
+    })
+}
+
+fn check_on_this_thread(
     sources: &mut SourceMap,
     root: SourceId,
     loader: &dyn SourceLoader,
@@ -113,7 +138,17 @@ pub fn check(
     for decl_ref in root_models {
         let name = modules.decl(decl_ref).name.clone();
         if let Some(first) = first_model.get(&name.name) {
-            if *first != name.span {
+            if first.source != name.span.source {
+                // Labels live in one file: name the other file instead.
+                check_errors.push(CheckError::ModelDefinedElsewhere {
+                    span: name.span,
+                    name: name.name.clone(),
+                    file: sources
+                        .get(first.source)
+                        .map(|f| f.name.clone())
+                        .unwrap_or_default(),
+                });
+            } else if *first != name.span {
                 check_errors.push(CheckError::Duplicate {
                     span: name.span,
                     first: *first,

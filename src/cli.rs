@@ -147,8 +147,24 @@ pub struct FileLoader;
 
 impl SourceLoader for FileLoader {
     fn load(&self, path: &str) -> Result<String, String> {
-        std::fs::read_to_string(path).map_err(|e| io_reason(&e))
+        read_source(path)
     }
+}
+
+/// Reads a source file: a regular file of at most the parser's size limit.
+pub fn read_source(path: &str) -> Result<String, String> {
+    let metadata = std::fs::metadata(path).map_err(|e| io_reason(&e))?;
+    if !metadata.is_file() {
+        return Err("not a regular file".to_owned());
+    }
+    let limit = syncc::syntax::MAX_SOURCE_BYTES as u64;
+    if metadata.len() > limit {
+        return Err(format!(
+            "the file has {} bytes; the limit is {limit}",
+            metadata.len()
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|e| io_reason(&e))
 }
 
 /// A lowercase reason for an I/O error.
@@ -167,7 +183,10 @@ pub fn main() -> ExitCode {
     let color = match cli.color {
         Color::Always => true,
         Color::Never => false,
-        Color::Auto => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+        Color::Auto => {
+            std::io::stderr().is_terminal()
+                && !std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
+        }
     };
     let width = std::env::var("COLUMNS")
         .ok()

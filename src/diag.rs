@@ -11,7 +11,12 @@ use miette::{
     Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, Severity,
     SourceCode,
 };
+use std::collections::BTreeMap;
 use std::fmt;
+use std::sync::Arc;
+
+/// At most this many diagnostics are rendered; the summary counts them all.
+pub const MAX_RENDERED: usize = 100;
 
 /// How to render.
 #[derive(Clone, Copy, Debug)]
@@ -34,7 +39,7 @@ impl Default for RenderOptions {
 /// One diagnostic with the file its span points into.
 struct Located<'a> {
     inner: &'a dyn Diagnostic,
-    source: Option<NamedSource<String>>,
+    source: Option<NamedSource<Arc<str>>>,
 }
 
 impl fmt::Debug for Located<'_> {
@@ -125,14 +130,25 @@ pub fn render(
         .filter(|(d, _)| d.severity() != Some(Severity::Warning))
         .count();
     let warnings = sorted.len() - errors;
-    let summary = summary_line(subject, errors, warnings);
+    let mut summary = summary_line(subject, errors, warnings);
+    if sorted.len() > MAX_RENDERED {
+        summary = format!("{summary} (the first {MAX_RENDERED} are shown)");
+        sorted.truncate(MAX_RENDERED);
+    }
+    // One shared copy of each file's text, however many diagnostics point
+    // into it.
+    let mut shared: BTreeMap<crate::span::SourceId, Arc<str>> = BTreeMap::new();
     let related = sorted
         .into_iter()
         .map(|(d, span)| Located {
             inner: *d,
-            source: sources
-                .get(span.source)
-                .map(|f| NamedSource::new(f.name.clone(), f.text.clone()).with_language("sync")),
+            source: sources.get(span.source).map(|f| {
+                let text = shared
+                    .entry(span.source)
+                    .or_insert_with(|| Arc::from(f.text.as_str()))
+                    .clone();
+                NamedSource::new(f.name.clone(), text).with_language("sync")
+            }),
         })
         .collect();
     let report = Report { summary, related };

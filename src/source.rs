@@ -98,7 +98,7 @@ impl SourceMap {
 
 /// Gives the library the text of a user file. The CLI implements it with the
 /// file system; tests implement it with a map.
-pub trait SourceLoader {
+pub trait SourceLoader: Sync {
     /// Reads the file at `path` (already joined to the importing file's
     /// folder and lexically normalised), or says why it cannot.
     fn load(&self, path: &str) -> Result<String, String>;

@@ -1271,35 +1271,33 @@ fn ten_thousand_operator_chains_are_too_deep() {
 }
 
 /// Every level of bracket nesting may hold up to `MAX_NESTING` operators
-/// that make the lowering recurse; together they must be safe on a small
-/// stack.
-///
-/// BUG: the lowering bounds those operators per bracket level only, so the
-/// Pratt recursion can reach `MAX_NESTING²` frames; in a debug build a 2 MiB
-/// stack overflows (the process aborts) from about 60 levels of 12 `2^` or
-/// 40 levels of 40 `- `, e.g. the paper example with
-/// `reference = [1 deg * 2^2^2^2^2^2^2^2^2^2^2^2^(` ×60 `1` `)` ×60 `, 0 deg]`.
-/// The CLI's 64 MiB worker stack hides it. Asserted here at 20 × 20, which
-/// passes.
+/// that make the lowering recurse, so the Pratt recursion can reach
+/// `MAX_NESTING²` frames; the front end runs on its own large stack, so this
+/// is clean even when the caller's thread is small. (Found here: 60 levels of
+/// 12 `2^` used to overflow a 2 MiB stack.)
 #[test]
 fn operators_inside_deep_brackets_are_clean_on_a_small_stack() {
-    let per_level = 20;
-    let levels = 20;
-    let negations = format!(
-        "[{}1 deg{}, 0 deg]",
-        format!("{}(", "- ".repeat(per_level)).repeat(levels),
-        ")".repeat(levels)
-    );
-    let powers = format!(
-        "[1 deg * {}1{}, 0 deg]",
-        format!("{}(", "2^".repeat(per_level)).repeat(levels),
-        ")".repeat(levels)
-    );
-    for reference in [negations, powers] {
-        let text = paper_with_reference(&reference);
-        // 400 levels of expression tree: within the lowering's depth limit.
-        let outcome = examine_on_small_stack(text.clone());
-        assert!(matches!(outcome, Outcome::Checked { .. }), "{outcome:?}");
+    for (per_level, levels) in [(20, 20), (12, 60), (40, 40)] {
+        let negations = format!(
+            "[{}1 deg{}, 0 deg]",
+            format!("{}(", "- ".repeat(per_level)).repeat(levels),
+            ")".repeat(levels)
+        );
+        let powers = format!(
+            "[1 deg * {}1{}, 0 deg]",
+            format!("{}(", "2^".repeat(per_level)).repeat(levels),
+            ")".repeat(levels)
+        );
+        for reference in [negations, powers] {
+            let text = paper_with_reference(&reference);
+            let outcome = examine_on_small_stack(text.clone());
+            assert!(
+                matches!(outcome, Outcome::Checked { .. })
+                    || outcome.has("sync::syntax::too_deep")
+                    || outcome.has("sync::check::not_finite"),
+                "{per_level} x {levels}: {outcome:?}"
+            );
+        }
     }
 }
 
@@ -1550,28 +1548,19 @@ fn let_chain_model(joints: &[&str], lets: usize, uses: usize) -> String {
     text
 }
 
-/// BUG: `let` bindings share their IR (an `Arc` DAG), but the symmetry test
-/// of the inertia matrix (`check::model::asymmetric_entry` → `ir::eval`)
-/// walks it as a tree, so a chain of `let`s that each use the previous one
-/// twice costs 2^k: with two joints, `let a1 = a0 + a0 + q2` ... up to
-/// `a24` takes 6 s in a debug build, and `a40` (a 1.5 KB file) would take
-/// days. Asserted here at 12 `let`s, which is fast.
+/// `let` bindings share their IR (an `Arc` DAG); every walk over it is
+/// memoised, so a chain of `let`s that each use the previous one twice is
+/// linear, not 2^k. (Found here: 24 such `let`s took 6 s, 40 would take days.)
 #[test]
 fn let_chain_that_doubles_checks() {
-    let text = let_chain_model(&["q1", "q2"], 12, 2);
+    let text = let_chain_model(&["q1", "q2"], 60, 2);
     assert!(matches!(must_examine(&text), Outcome::Checked { .. }));
 }
 
-/// BUG: the IR of a `let` chain is as deep as the chain is long, and both
-/// `ir::eval` (symmetry test, models with two or more joints) and the
-/// recursive drop of the `Arc` tree recurse once per level. On a 2 MiB stack
-/// (debug build) 10,000 `let a_i = a_{i-1} + q2` (two joints, 240 KB)
-/// overflow in `ir::eval`, and 100,000 with one joint (2.4 MB) overflow in
-/// the drop; even the debug CLI's 64 MiB stack overflows in `ir::eval` at
-/// 190,000 short `let`s (3.3 MB, under the size limit): `syncc check` aborts
-/// with "fatal runtime error: stack overflow" (exit 134). The release CLI
-/// survives up to pest's work limit (about 235,000 such `let`s). Asserted
-/// here at 2,000 and 5,000, which pass.
+/// The IR of a `let` chain is as deep as the chain is long; chains deeper
+/// than the checker's limit are refused with `sync::check::too_deep`, so no
+/// later walk (evaluation, lowering, drop) can overflow a small stack.
+/// (Found here: 10,000 such `let`s overflowed 2 MiB, 190,000 the debug CLI.)
 #[test]
 fn long_let_chain_checks_on_a_small_stack() {
     let text = let_chain_model(&["q1", "q2"], 2_000, 1);
@@ -1579,58 +1568,52 @@ fn long_let_chain_checks_on_a_small_stack() {
         examine_on_small_stack(text),
         Outcome::Checked { .. }
     ));
-    let text = let_chain_model(&["q"], 5_000, 1);
-    assert!(matches!(
-        examine_on_small_stack(text),
-        Outcome::Checked { .. }
-    ));
+    for (joints, lets) in [(&["q1", "q2"][..], 10_000), (&["q"][..], 100_000)] {
+        let text = let_chain_model(joints, lets, 1);
+        assert_code(
+            &examine_on_small_stack(text.clone()),
+            "sync::check::too_deep",
+            &text,
+        );
+    }
 }
 
-/// BUG: `diag(a1, ..., an)` builds its n × n matrix of checked values before
-/// any shape is checked, so memory grows with the square of the argument
-/// count: `reference = diag(1, 1, ...)` with 3,000 ones (6 KB) takes 1.2 GB
-/// and 7 s, with 10,000 ones about 13 GB. Asserted here at 200.
+/// `diag(...)` builds a dense square matrix, so it is limited to 64 entries.
+/// (Found here: 3,000 entries took 1.2 GB and 7 s.)
 #[test]
 fn long_diag_is_a_clean_error() {
-    let ones = vec!["1"; 200].join(", ");
-    let text = paper_with_reference(&format!("diag({ones})"));
-    assert_code(&must_examine(&text), "sync::check::shape_mismatch", &text);
+    for count in [200, 10_000] {
+        let ones = vec!["1"; count].join(", ");
+        let text = paper_with_reference(&format!("diag({ones})"));
+        assert_code(&must_examine(&text), "sync::check::shape_mismatch", &text);
+    }
 }
 
-/// BUG: a graph generator reports one error per pair of its arguments, and
-/// the front end merges only adjacent identical reports, so interleaved
-/// self-loops and duplicate edges survive: `graph complete(a, b, a, b, ...)`
-/// with 200 names (800 bytes) gives 19,800 diagnostics (4.6 s to render),
-/// with 2,000 names (4 KB) about two million, and `syncc check` ran for more
-/// than 5 minutes and 14 GB before it was stopped. Asserted here at 20
-/// names, where the count is still quadratic.
+/// A robot named twice in a generator is reported once per repetition and the
+/// generator is built over the distinct names, so the report stays linear.
+/// (Found here: 2,000 names gave about two million diagnostics.)
 #[test]
 fn generator_with_repeated_names_is_a_clean_error() {
-    let names = ["arm1", "arm2"].repeat(10).join(", ");
-    let text = PAPER.replacen(
-        "complete(arm1, arm2, arm3)",
-        &format!("complete({names})"),
-        1,
-    );
-    let outcome = must_examine(&text);
-    assert_code(&outcome, "sync::check::self_loop", &text);
-    assert_code(&outcome, "sync::check::duplicate_edge", &text);
-    assert!(
-        outcome.codes().len() > 100,
-        "{} diagnostics",
-        outcome.codes().len()
-    );
+    for repeats in [10, 1_000] {
+        let names = ["arm1", "arm2"].repeat(repeats).join(", ");
+        let text = PAPER.replacen(
+            "complete(arm1, arm2, arm3)",
+            &format!("complete({names})"),
+            1,
+        );
+        let outcome = must_examine(&text);
+        assert_code(&outcome, "sync::check::duplicate", &text);
+        assert!(
+            outcome.codes().len() <= 2 * repeats,
+            "{} diagnostics",
+            outcome.codes().len()
+        );
+    }
 }
 
-/// BUG: a derivative of a name that is not a joint but is in scope
-/// otherwise (`pi'`, or `t'` in a reference) fails without a diagnostic:
-/// `Checker::value` resolves the name, drops it and returns `None` without
-/// pushing an error. The paper example with `2 * pi' * t / 1 s` in its
-/// reference makes `syncc check` print "`paper.sync`: 0 warnings" and exit
-/// 1; a model library whose inertia uses `pi'` checks (exit 0) with the
-/// model silently missing from its summary. Found by
-/// `mutated_paper_example_gives_clean_diagnostics` after 195,059 cases.
-/// Asserted here: the scenario does not check, and nothing panics.
+/// A derivative of a name that is in scope but not a joint (`pi'`, `t'`) is
+/// `sync::check::bad_derivative`. (Found here after 195,059 mutations: it used
+/// to fail without any diagnostic.)
 #[test]
 fn derivative_of_pi_or_time_does_not_check() {
     for reference in [
@@ -1638,44 +1621,52 @@ fn derivative_of_pi_or_time_does_not_check() {
         "[40 deg * sin(2 * pi * t' / 1 s), 0 deg]",
     ] {
         let text = paper_with_reference(reference);
-        let (_, result) = check_text("case.sync", &text, &MemoryFiles::default());
-        assert!(result.is_err(), "{reference}");
+        assert_code(&must_examine(&text), "sync::check::bad_derivative", &text);
     }
     let library = "model M {\n joints q\n param m: kg\n inertia = [[m * 1 m^2 * pi']]\n coriolis = [[0]]\n gravity = [0 N m]\n}\n";
-    must_examine(library);
+    assert_code(
+        &must_examine(library),
+        "sync::check::bad_derivative",
+        library,
+    );
 }
 
-/// BUG: labels carry no file of their own (miette shows them in the file of
-/// the main span), but `sync::check::duplicate` for a model declared both in
-/// an imported file and in the root puts the "first defined here" label at
-/// the offset in the other file: `use std::planar2::Planar2` followed by
-/// `model Planar2 { joints q }` renders "[Failed to read contents for label
-/// `first defined here` (offset: 248, length: 7): OutOfBounds]", and with
-/// the model first and the `use` after it the label lands on an unrelated
-/// comment of `std/planar2.sync`. Asserted here: the check and the render
-/// do not panic and name the code, and the main span lies in the root.
+/// A model declared in the root with the name of an imported one is
+/// `sync::check::duplicate_model`, with its label in the file it points into
+/// (labels cannot span files; the message names the other file). (Found
+/// here: the "first defined here" label used to point into the wrong file.)
 #[test]
 fn model_declared_again_after_an_import_is_a_clean_error() {
-    let text = "use std::planar2::Planar2\nmodel Planar2 { joints q }\n";
-    let (sources, result) = check_text("case.sync", text, &MemoryFiles::default());
-    let Err(problems) = result else {
-        panic!("a duplicate model checked")
-    };
-    let duplicate = problems
-        .iter()
-        .find(|p| {
-            p.code()
-                .is_some_and(|c| c.to_string() == "sync::check::duplicate")
-        })
-        .unwrap_or_else(|| panic!("no duplicate in {problems:?}"));
-    assert_eq!(duplicate.span().source, SourceId(0));
-    assert!(duplicate.span().end as usize <= text.len());
-    let items: Vec<(&dyn Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn Diagnostic, p.span()))
-        .collect();
-    let rendered = render(&items, &sources, "case.sync", RenderOptions::default());
-    assert!(rendered.contains("sync::check::duplicate"), "{rendered}");
+    for text in [
+        "use std::planar2::Planar2\nmodel Planar2 { joints q }\n",
+        "model Planar2 { joints q }\nuse std::planar2::Planar2\n",
+    ] {
+        let (sources, result) = check_text("case.sync", text, &MemoryFiles::default());
+        let Err(problems) = result else {
+            panic!("a duplicate model checked")
+        };
+        let duplicate = problems
+            .iter()
+            .find(|p| {
+                p.code()
+                    .is_some_and(|c| c.to_string() == "sync::check::duplicate_model")
+            })
+            .unwrap_or_else(|| panic!("no duplicate_model in {problems:?}"));
+        let items: Vec<(&dyn Diagnostic, Span)> = problems
+            .iter()
+            .map(|p| (p as &dyn Diagnostic, p.span()))
+            .collect();
+        let rendered = render(&items, &sources, "case.sync", RenderOptions::default());
+        assert!(
+            rendered.contains("sync::check::duplicate_model"),
+            "{rendered}"
+        );
+        assert!(!rendered.contains("Failed to read"), "{rendered}");
+        assert!(
+            rendered.contains("std/planar2.sync") || duplicate.span().source != SourceId(0),
+            "{rendered}"
+        );
+    }
 }
 
 // ------------------------------------------------------------- binary --
@@ -1868,18 +1859,12 @@ fn any_render_width_renders() {
     }
 }
 
-/// The deepest expression trees the lowering accepts must be safe for the
-/// checker on a small stack.
-///
-/// BUG: the lowering accepts trees up to 512 levels (`8 * MAX_NESTING`),
-/// but `Checker::value` takes about 4 KiB of stack per level in a debug
-/// build, so a 2 MiB stack overflows (the process aborts) from about 490
-/// levels: the paper example with `reference = [1 deg + 1 deg + ... , 0 deg]`
-/// of 500 terms (4 KB). The CLI's 64 MiB stack hides it. Asserted here up to
-/// 400 terms, which pass, and at 513 terms, which the lowering refuses.
+/// The deepest expression trees the lowering accepts (512 levels) are safe
+/// for the checker when the caller's stack is small: the front end runs on
+/// its own large stack. (Found here: 500 terms overflowed a 2 MiB stack.)
 #[test]
 fn deepest_accepted_sums_check_on_a_small_stack() {
-    for terms in [100, 200, 300, 400] {
+    for terms in [100, 400, 500, 511] {
         let sum = vec!["1 deg"; terms].join(" + ");
         let text = paper_with_reference(&format!("[{sum}, 0 deg]"));
         let outcome = examine_on_small_stack(text);
@@ -1897,27 +1882,25 @@ fn deepest_accepted_sums_check_on_a_small_stack() {
     );
 }
 
-/// BUG: `diag::render` gives every diagnostic its own copy of the source
-/// text (`NamedSource::new(name, text.clone())`), so memory and time grow
-/// with errors × file size: a model library of 20,000 lines
-/// `let a_i = zz` (330 KB, one unknown name each) takes 35 s and 5.9 GB in
-/// the release CLI, and a 4 MB file of such lines would need terabytes.
-/// (Each "did you mean" also compares the name with every name in scope.)
-/// Asserted here at 1,000 errors, which is fast.
+/// Rendering shares one copy of each file among its diagnostics and shows
+/// the first `MAX_RENDERED`, so many errors in a large file stay cheap.
+/// (Found here: 20,000 errors in a 330 KB file took 35 s and 5.9 GB.)
 #[test]
 fn thousand_errors_render() {
-    let mut text = "model M {\n  joints q\n  param m: kg\n".to_owned();
-    for i in 0..1_000 {
-        text += &format!("  let a{i} = zz\n");
+    for count in [1_000, 20_000] {
+        let mut text = "model M {\n  joints q\n  param m: kg\n".to_owned();
+        for i in 0..count {
+            text += &format!("  let a{i} = zz\n");
+        }
+        text += "  inertia = [[m * 1 m^2]]\n  coriolis = [[0]]\n  gravity = [0 N m]\n}\n";
+        let outcome = must_examine(&text);
+        assert_eq!(
+            outcome
+                .codes()
+                .iter()
+                .filter(|c| *c == "sync::check::unknown_name")
+                .count(),
+            count
+        );
     }
-    text += "  inertia = [[m * 1 m^2]]\n  coriolis = [[0]]\n  gravity = [0 N m]\n}\n";
-    let outcome = must_examine(&text);
-    assert_eq!(
-        outcome
-            .codes()
-            .iter()
-            .filter(|c| *c == "sync::check::unknown_name")
-            .count(),
-        1_000
-    );
 }

@@ -29,10 +29,9 @@ fn run_report(example: &str) -> String {
     let report = std::fs::read_to_string(dir.join("report.md"))
         .unwrap_or_else(|e| panic!("no report.md: {e}"));
     let _ = std::fs::remove_dir_all(&dir);
-    format!(
-        "$ syncc run {example}\n{}\n----- report.md\n{report}",
-        String::from_utf8_lossy(&out.stdout)
-    )
+    let stdout =
+        String::from_utf8_lossy(&out.stdout).replace(dir.to_str().unwrap_or_default(), "<DIR>");
+    format!("$ syncc run {example} -o <DIR>\n{stdout}\n----- report.md\n{report}")
 }
 
 #[test]

@@ -150,6 +150,38 @@ pub enum CheckError {
         /// What to do.
         help: &'static str,
     },
+    /// A `let` whose expression, through the bindings it uses, nests too deep.
+    #[error("expected `{name}` to nest at most {limit} levels deep, found {depth}")]
+    #[diagnostic(
+        code(sync::check::too_deep),
+        help("a chain of `let`s builds one deep expression; write the sum as fewer, flatter bindings")
+    )]
+    TooDeep {
+        /// The binding.
+        #[label("too deep")]
+        span: Span,
+        /// Its name.
+        name: String,
+        /// Its depth.
+        depth: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// A model with the name of one defined in another file.
+    #[error("model `{name}` is already defined in `{file}`")]
+    #[diagnostic(
+        code(sync::check::duplicate_model),
+        help("rename one of the two, or import only the models you need: `use std::planar2::Planar2`")
+    )]
+    ModelDefinedElsewhere {
+        /// The second definition.
+        #[label("defined again here")]
+        span: Span,
+        /// The model.
+        name: String,
+        /// The file of the first definition.
+        file: String,
+    },
     /// Something is declared twice.
     #[error("{what} `{name}` is defined twice")]
     #[diagnostic(
@@ -872,6 +904,8 @@ impl CheckError {
             | UnknownWord { span, .. }
             | UnknownGenerator { span, .. }
             | Duplicate { span, .. }
+            | ModelDefinedElsewhere { span, .. }
+            | TooDeep { span, .. }
             | ReservedName { span, .. }
             | UnknownModule { span, .. }
             | UnknownImport { span, .. }
@@ -930,6 +964,7 @@ pub fn suggest<'a>(
     let candidates: Vec<&str> = candidates.into_iter().collect();
     let best = candidates
         .iter()
+        .filter(|c| c.len().abs_diff(name.len()) <= 3)
         .map(|c| (strsim::damerau_levenshtein(name, c), *c))
         .filter(|(d, c)| *d <= (name.len().max(c.len()) / 3).max(1))
         .min();

@@ -36,6 +36,9 @@ pub(super) struct Scope {
     pub time: bool,
     /// Whether `noise(...)` may appear.
     pub noise: bool,
+    /// Names declared with a value that had errors (already reported):
+    /// using them yields no value and no further diagnostic.
+    pub poisoned: std::collections::BTreeSet<String>,
 }
 
 /// A checked scalar expression.
@@ -100,6 +103,9 @@ impl Value {
         }
     }
 }
+
+/// Largest `diag(...)` accepted (it builds a dense square matrix).
+const MAX_DIAG: usize = 64;
 
 const FUNCTIONS: &[&str] = &["sin", "cos", "tan", "sqrt", "exp", "abs", "diag", "noise"];
 
@@ -274,6 +280,9 @@ impl Checker<'_> {
     }
 
     fn name(&mut self, name: &str, span: Span, scope: &Scope) -> Option<Value> {
+        if scope.poisoned.contains(name) {
+            return None;
+        }
         if let Some(binding) = scope.names.get(name) {
             return Some(Value::Scalar(Typed {
                 expr: binding.expr.clone(),
@@ -602,6 +611,16 @@ impl Checker<'_> {
                             return None;
                         }
                     }
+                }
+                if entries.len() > MAX_DIAG {
+                    self.errors.push(CheckError::ShapeMismatch {
+                        span,
+                        what: "`diag`".to_owned(),
+                        expected: format!("at most {MAX_DIAG} diagonal entries"),
+                        found: format!("{} entries", entries.len()),
+                        help: "a weight matrix has one entry per joint".to_owned(),
+                    });
+                    return None;
                 }
                 if entries.is_empty() {
                     self.errors.push(CheckError::Arity {

@@ -345,20 +345,87 @@ pub fn eval(expr: &ExprNode, env: &Env<'_>) -> f64 {
     }
 }
 
-/// True when `expr` mentions a joint velocity anywhere.
-pub fn mentions_rate(expr: &ExprNode) -> bool {
+/// Memoised walks over the shared DAG of an expression: `let` bindings
+/// share subexpressions, so a walk that treats the DAG as a tree could take
+/// exponential time. Keys are node addresses, valid while the expressions
+/// are alive.
+#[derive(Debug, Default)]
+pub struct Memo<T> {
+    seen: std::collections::HashMap<*const ExprNode, T>,
+}
+
+impl<T: Copy> Memo<T> {
+    /// An empty memo.
+    pub fn new() -> Self {
+        Memo {
+            seen: std::collections::HashMap::new(),
+        }
+    }
+
+    fn get_or(&mut self, expr: &Expr, compute: impl FnOnce(&mut Self) -> T) -> T {
+        let key = Arc::as_ptr(expr);
+        if let Some(v) = self.seen.get(&key) {
+            return *v;
+        }
+        let v = compute(self);
+        self.seen.insert(key, v);
+        v
+    }
+}
+
+fn children(expr: &ExprNode) -> [Option<&Expr>; 2] {
     match expr {
-        ExprNode::JointRate(_) => true,
         ExprNode::Const(_)
         | ExprNode::Param(_)
         | ExprNode::Joint(_)
+        | ExprNode::JointRate(_)
         | ExprNode::Time
-        | ExprNode::Noise { .. } => false,
-        ExprNode::Neg(a) | ExprNode::Call(_, a) => mentions_rate(a),
+        | ExprNode::Noise { .. } => [None, None],
+        ExprNode::Neg(a) | ExprNode::Call(_, a) => [Some(a), None],
         ExprNode::Add(a, b)
         | ExprNode::Sub(a, b)
         | ExprNode::Mul(a, b)
         | ExprNode::Div(a, b)
-        | ExprNode::Pow(a, b) => mentions_rate(a) || mentions_rate(b),
+        | ExprNode::Pow(a, b) => [Some(a), Some(b)],
     }
+}
+
+/// The depth of an expression's DAG (a leaf has depth 1).
+pub fn depth(expr: &Expr, memo: &mut Memo<usize>) -> usize {
+    memo.get_or(expr, |memo| {
+        1 + children(expr)
+            .into_iter()
+            .flatten()
+            .map(|c| depth(c, memo))
+            .max()
+            .unwrap_or(0)
+    })
+}
+
+/// True when `expr` mentions a joint velocity anywhere.
+pub fn mentions_rate(expr: &Expr, memo: &mut Memo<bool>) -> bool {
+    memo.get_or(expr, |memo| {
+        matches!(**expr, ExprNode::JointRate(_))
+            || children(expr)
+                .into_iter()
+                .flatten()
+                .any(|c| mentions_rate(c, memo))
+    })
+}
+
+/// [`eval`] with each shared node computed once.
+pub fn eval_memo(expr: &Expr, env: &Env<'_>, memo: &mut Memo<f64>) -> f64 {
+    memo.get_or(expr, |memo| {
+        let mut go = |e: &Expr| eval_memo(e, env, memo);
+        match &**expr {
+            ExprNode::Neg(a) => -go(a),
+            ExprNode::Add(a, b) => go(a) + go(b),
+            ExprNode::Sub(a, b) => go(a) - go(b),
+            ExprNode::Mul(a, b) => go(a) * go(b),
+            ExprNode::Div(a, b) => go(a) / go(b),
+            ExprNode::Pow(a, b) => go(a).powf(go(b)),
+            ExprNode::Call(f, a) => f.apply(go(a)),
+            leaf => eval(leaf, env),
+        }
+    })
 }

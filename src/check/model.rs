@@ -10,6 +10,10 @@ use crate::span::Span;
 use crate::syntax::ast::{DefinitionValue, ModelDecl, ModelItem};
 use std::collections::BTreeMap;
 
+/// Deepest expression a chain of `let`s may build; every later walk over a
+/// model's expressions recurses at most this deep.
+const MAX_IR_DEPTH: usize = 2048;
+
 /// Checks one model; `None` when it has errors (already pushed).
 pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Option<ir::Model> {
     let before = errors.len();
@@ -19,6 +23,7 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
     let mut joints_span: Option<Span> = None;
     let mut params: Vec<ModelParam> = Vec::new();
     let mut definitions: BTreeMap<&'static str, (Span, &DefinitionValue)> = BTreeMap::new();
+    let mut depths = ir::Memo::new();
 
     let mut declare =
         |name: &crate::syntax::ast::Ident, what: &'static str, errors: &mut Vec<CheckError>| {
@@ -106,7 +111,22 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
                     })
                 };
                 let what = if is_const { "constant" } else { "binding" };
+                let checked = checked.filter(|t| {
+                    let depth = ir::depth(&t.expr, &mut depths);
+                    if depth > MAX_IR_DEPTH {
+                        errors.push(CheckError::TooDeep {
+                            span: name.span,
+                            name: name.name.clone(),
+                            depth,
+                            limit: MAX_IR_DEPTH,
+                        });
+                    }
+                    depth <= MAX_IR_DEPTH
+                });
                 if declare(name, what, errors) {
+                    if checked.is_none() {
+                        scope.poisoned.insert(name.name.clone());
+                    }
                     if let Some(t) = checked {
                         scope.names.insert(
                             name.name.clone(),
@@ -305,7 +325,7 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
 
 /// Inertia, gravity and potential depend on angles only, not velocities.
 fn no_rates(checker: &mut Checker<'_>, entry: &Typed, what: &'static str) {
-    if ir::mentions_rate(&entry.expr) {
+    if ir::mentions_rate(&entry.expr, &mut ir::Memo::new()) {
         checker.errors.push(CheckError::VelocityDependence {
             span: entry.span,
             what,
@@ -332,10 +352,11 @@ fn asymmetric_entry(a: &[Vec<Typed>], params: usize) -> Option<(usize, usize)> {
             rates: &q,
             time: 0.0,
         };
+        let mut memo = ir::Memo::new();
         for (i, row) in a.iter().enumerate() {
             for (j, cell) in row.iter().enumerate().skip(i + 1) {
-                let x = ir::eval(&cell.expr, &env);
-                let y = ir::eval(&a[j][i].expr, &env);
+                let x = ir::eval_memo(&cell.expr, &env, &mut memo);
+                let y = ir::eval_memo(&a[j][i].expr, &env, &mut memo);
                 let scale = x.abs().max(y.abs()).max(1e-300);
                 if (x - y).abs() > 1e-9 * scale {
                     return Some((i, j));

@@ -1052,13 +1052,30 @@ fn check_graph(
                     });
                     continue;
                 }
-                let indices: Option<Vec<usize>> = nodes
+                // A robot named twice in one generator is reported once, and
+                // the generator is built over the distinct names.
+                let mut distinct: Vec<&crate::syntax::ast::Ident> = Vec::with_capacity(nodes.len());
+                for node in nodes {
+                    match distinct.iter().find(|d| d.name == node.name) {
+                        Some(first) => errors.push(CheckError::Duplicate {
+                            span: node.span,
+                            first: first.span,
+                            what: "robot in generator",
+                            name: node.name.clone(),
+                        }),
+                        None => distinct.push(node),
+                    }
+                }
+                let indices: Option<Vec<usize>> = distinct
                     .iter()
                     .map(|n| index_of(n, errors))
                     .collect::<Vec<_>>()
                     .into_iter()
                     .collect();
                 let Some(indices) = indices else { continue };
+                if indices.len() < min {
+                    continue;
+                }
                 let m = indices.len();
                 let pairs: Vec<(usize, usize)> = match kind.name.as_str() {
                     "complete" => (0..m)

@@ -68,14 +68,10 @@ fn wrong_coriolis_sign_breaks_skew_symmetry() {
     let (_, result) = check_text("paper.sync", &source, &MemoryFiles::default());
     let scenario = result.ok().and_then(|c| c.scenario).expect("checks");
     let sym = SymbolicModel::lower(&scenario.models[0]).expect("lowers");
-    let problems = check_robot(&sym, &scenario.models[0], &scenario.robots[0]);
+    let problem = check_skew_symmetry(&sym, &scenario.models[0], &scenario.robots[0]);
     assert!(
-        problems.iter().any(|p| matches!(
-            p,
-            ModelError::SkewSymmetry { i: 1, j: 2, .. }
-                | ModelError::SkewSymmetry { i: 2, j: 1, .. }
-        )),
-        "{problems:?}"
+        matches!(problem, Some(ModelError::SkewSymmetry { i: 1, j: 2, .. })),
+        "{problem:?}"
     );
 }
 

@@ -359,7 +359,7 @@ fn unclosed_braces(text: &str) -> usize {
     let mut previous = '\0';
     for c in text.chars() {
         match c {
-            '\n' => in_comment = false,
+            '\n' | '\r' => in_comment = false,
             '/' if previous == '/' => in_comment = true,
             '{' if !in_comment => depth += 1,
             '}' if !in_comment => depth = depth.saturating_sub(1),
