@@ -1,7 +1,8 @@
-//! The paper example's two runs (3 robots, 4 s, 1 ms, RK4) with the
-//! hand-written Planar2 model. Divide the time of `two_runs_sequential` by
-//! 2 runs x 3 robots x 4000 steps = 24 000 robot-steps for the per-robot-step
-//! cost.
+//! The paper example's two runs (3 robots, 4 s, 1 ms, RK4), with the
+//! hand-written Planar2 model and with the production path: the scenario's
+//! model compiled to evaluation tapes (`two_runs_sequential_compiled`, same
+//! gains Ks = 1.5 I). Divide a time by 2 runs x 3 robots x 4000 steps =
+//! 24 000 robot-steps for the per-robot-step cost.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
@@ -21,6 +22,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let a = simulate(&net, &cfg, Controller::TrackingOnly, None, None);
             let s = simulate(&net, &cfg, Controller::Synchronised, None, None);
+            assert!(a.is_ok() && s.is_ok());
+        })
+    });
+    let compiled = compiled_paper_network();
+    g.bench_function("two_runs_sequential_compiled", |b| {
+        b.iter(|| {
+            let a = simulate(&compiled, &cfg, Controller::TrackingOnly, None, None);
+            let s = simulate(&compiled, &cfg, Controller::Synchronised, None, None);
             assert!(a.is_ok() && s.is_ok());
         })
     });
@@ -48,6 +57,27 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+/// `examples/paper.sync` through the front end and the model stage.
+fn compiled_paper_network() -> syncc::simulate::Network {
+    let source = include_str!("../examples/paper.sync");
+    let (_, checked) =
+        syncc::check::check_text("paper.sync", source, &syncc::source::MemoryFiles::default());
+    let scenario = match checked.map(|c| c.scenario) {
+        Ok(Some(s)) => s,
+        _ => panic!("the paper example does not check"),
+    };
+    let prepared =
+        match syncc::pipeline::prepare(scenario, &syncc::polytope::PolytopeOptions::default()) {
+            Ok(p) => p,
+            Err(e) => panic!("{e:?}"),
+        };
+    let ks = vec![DMatrix::from_diagonal_element(2, 2, 1.5); 3];
+    match syncc::models::network(&prepared.scenario, &prepared.symbolic, &ks) {
+        Ok(n) => n,
+        Err(e) => panic!("{e:?}"),
+    }
 }
 
 criterion_group!(benches, bench);
