@@ -226,15 +226,7 @@ pub(super) fn check_scenario(
     let mut disturbance_of: BTreeMap<String, (Vec<Expr>, Span)> = BTreeMap::new();
     for (robot, value) in disturbances {
         if !robot_spans.contains_key(robot.name.as_str()) {
-            errors.push(CheckError::UnknownRobot {
-                span: robot.span,
-                name: robot.name.clone(),
-                help: suggest(
-                    &robot.name,
-                    names.iter().copied(),
-                    "declare the robot first",
-                ),
-            });
+            errors.push(unknown_robot(robot, &names));
             continue;
         }
         if let Some((_, first)) = disturbance_of.get(&robot.name) {
@@ -333,6 +325,19 @@ pub(super) fn check_scenario(
         reference: reference?,
         simulation: simulation?,
     })
+}
+
+/// `name` names no robot of the scenario.
+fn unknown_robot(name: &crate::syntax::ast::Ident, robots: &[&str]) -> CheckError {
+    CheckError::UnknownRobot {
+        span: name.span,
+        name: name.name.clone(),
+        help: suggest(
+            &name.name,
+            robots.iter().copied(),
+            "declare the robot first",
+        ),
+    }
 }
 
 /// The checked parts of a robot that do not depend on the controller.
@@ -984,15 +989,7 @@ fn check_graph(
         |ident: &crate::syntax::ast::Ident, errors: &mut Vec<CheckError>| -> Option<usize> {
             let found = names.iter().position(|n| *n == ident.name);
             if found.is_none() {
-                errors.push(CheckError::UnknownRobot {
-                    span: ident.span,
-                    name: ident.name.clone(),
-                    help: suggest(
-                        &ident.name,
-                        names.iter().copied(),
-                        "declare the robot first",
-                    ),
-                });
+                errors.push(unknown_robot(ident, names));
             }
             found
         };
