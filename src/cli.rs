@@ -271,13 +271,10 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
 
 /// Reads and checks a file, printing diagnostics; `None` on input errors.
 fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checked), u8> {
-    let text = match std::fs::read_to_string(path) {
+    let text = match read_source(path) {
         Ok(t) => t,
-        Err(e) => {
-            eprintln!(
-                "error[sync::cli::unreadable]: cannot read `{path}`: {}",
-                io_reason(&e)
-            );
+        Err(reason) => {
+            eprintln!("error[sync::cli::unreadable]: cannot read `{path}`: {reason}");
             return Err(EXIT_INPUT);
         }
     };

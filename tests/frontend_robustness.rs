@@ -1422,12 +1422,14 @@ fn crlf_line_endings_check_like_lf() {
     assert_eq!(with_crlf, with_lf);
     let planar2 = PLANAR2.replace('\n', "\r\n");
     assert!(matches!(must_examine(&planar2), Outcome::Checked { .. }));
-    // BUG (minor): with old Mac line endings (a lone CR) a line comment never
-    // ends, so the paper example's first comment swallows the whole file and
-    // `syncc check` reports an empty model library with exit code 0 instead
-    // of checking the scenario. Asserted here: it is clean.
+    // Old Mac line endings (a lone CR) end line comments too, so the paper
+    // example checks with the same summary. (Found here: the first comment
+    // used to swallow the whole file.)
     let cr = PAPER.replace('\n', "\r");
-    must_examine(&cr);
+    match must_examine(&cr) {
+        Outcome::Checked { summary, .. } => assert_eq!(summary, with_lf),
+        other => panic!("CR line endings: {other:?}"),
+    }
     // A CRLF error points at a span that does not split the line ending.
     let broken = crlf.replacen("lc1 = 0.3 m", "lc1 = 0.3 m m", 1);
     assert!(matches!(must_examine(&broken), Outcome::Failed { .. }));
@@ -1730,7 +1732,10 @@ fn binary_reports_unreadable_files_with_exit_code_1() {
     for (path, reason) in [
         (missing.as_str(), "no such file"),
         (latin1.as_str(), "not valid UTF-8"),
-        (directory.as_str(), "cannot read"),
+        (directory.as_str(), "not a regular file"),
+        // A device never ends: it is refused before reading (found here:
+        // `syncc check /dev/zero` used to allocate until memory ran out).
+        ("/dev/zero", "not a regular file"),
     ] {
         let out = syncc(&["check", path], &[]);
         let stderr = text_of(&out.stderr);
