@@ -98,3 +98,19 @@ fn three_joint_robot_is_certified() {
     assert_eq!(p.stage1.unknowns.len(), 6 + 1);
     assert_eq!(p.stage2.expect("stage 2").unknowns.len(), 9 + 1);
 }
+
+/// A case proptest found where the solve failed with "SVD error: SVD(1)".
+#[test]
+fn gamma_below_half_regression_svd() {
+    let mut arm = common::paper_arm(
+        "p",
+        [8.626829135898571, 8.626829135898571 + 1.3886328981939184],
+    );
+    arm.gamma = 0.2540263956259859;
+    let sol = solve_robot(&arm, SolveOptions::default());
+    let sol = match sol {
+        Ok(s) => s,
+        Err(e) => panic!("solve failed: {e}"),
+    };
+    assert_eq!(sol.status, Status::Infeasible, "{}", sol.to_text());
+}

@@ -217,6 +217,14 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
         v[i + i * n] = T::one();
     }
     let eps = T::machine_eps();
+    // A pair counts as orthogonal when its inner product is below the
+    // rounding level of the column norms (`m eps`, as in LAPACK's dgesvj),
+    // or below the rounding level of the whole matrix: with `eps` alone,
+    // rounding can keep a pair of tiny or nearly parallel columns rotating
+    // forever (found by the LMI property tests through Clarabel's SDP path).
+    let tol = eps * T::from_count(m.max(1));
+    let frobenius2 = w.iter().fold(T::zero(), |acc, x| acc + *x * *x);
+    let floor = eps * eps * frobenius2;
     let mut converged = false;
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
@@ -229,7 +237,7 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
                     beta += *xq * *xq;
                     gamma += *xp * *xq;
                 }
-                if gamma == T::zero() || abs(gamma) <= eps * sqrt(alpha) * sqrt(beta) {
+                if gamma == T::zero() || abs(gamma) <= (tol * sqrt(alpha) * sqrt(beta)).max(floor) {
                     continue;
                 }
                 rotated = true;
@@ -259,17 +267,20 @@ pub fn svd<T: Real>(a: &DMatrix<T>) -> Option<(Vec<T>, DMatrix<T>, DMatrix<T>)> 
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     let s: Vec<T> = order.iter().map(|&j| norms[j] * scale).collect();
+    // Columns at the rounding level of the matrix carry no direction of
+    // their own: their U columns come from completing the basis.
+    let negligible = |j: usize| norms[j] * norms[j] <= floor;
     let mut missing = Vec::new();
     let u0 = DMatrix::from_fn(m, n, |r, c| {
         let j = order[c];
-        if norms[j] > T::zero() {
-            w[r + j * m] / norms[j]
-        } else {
+        if negligible(j) {
             T::zero()
+        } else {
+            w[r + j * m] / norms[j]
         }
     });
     for (c, &j) in order.iter().enumerate() {
-        if norms[j] == T::zero() {
+        if negligible(j) {
             missing.push(c);
         }
     }

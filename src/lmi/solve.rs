@@ -8,6 +8,9 @@
 //! block (needed to explain infeasibility).
 
 use clarabel::algebra::CscMatrix;
+
+/// Weight of the `|x|^2 / 2` tie-break term in every solve's objective.
+pub const REGULARISATION: f64 = 1e-5;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::standard::{BlockKind, StandardForm};
@@ -101,7 +104,18 @@ pub fn solve_standard(form: &StandardForm, verbose: bool) -> Result<RawSolution,
         }
     }
     let a = CscMatrix::new_from_triplets(row0, nv, rows, cols, vals);
-    let p = CscMatrix::<f64>::zeros((nv, nv));
+    // A tiny strictly convex term picks one point among the optima: the
+    // objectives leave some directions flat (H[1,2] in stage 1, for one),
+    // and without it the point returned there would depend on the solver's
+    // and the LAPACK provider's last digits, which reports and snapshots
+    // must not. It moves the objective by O(REGULARISATION |x|^2).
+    let p = CscMatrix::new_from_triplets(
+        nv,
+        nv,
+        (0..nv).collect(),
+        (0..nv).collect(),
+        vec![REGULARISATION; nv],
+    );
     let settings = DefaultSettings::<f64> {
         verbose,
         chordal_decomposition_enable: false,
@@ -109,7 +123,11 @@ pub fn solve_standard(form: &StandardForm, verbose: bool) -> Result<RawSolution,
     };
     let mut solver =
         DefaultSolver::new(&p, &form.c, &a, &b, &cones, settings).map_err(|e| format!("{e}"))?;
-    solver.solve();
+    // Clarabel panics on some numerical failures (an `expect` on a
+    // factorisation); a panic there is a solver failure, not a crash.
+    if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solver.solve())).is_err() {
+        return Err("the solver stopped on a numerical failure".to_owned());
+    }
     let sol = &solver.solution;
     let status = match sol.status {
         SolverStatus::Solved => RawStatus::Solved,
