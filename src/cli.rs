@@ -140,6 +140,15 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Format files canonically, in place (comments are kept).
+    Fmt {
+        /// The `.sync` files to format.
+        #[arg(required = true)]
+        files: Vec<String>,
+        /// Change nothing: print the files that would change, exit 1 if any.
+        #[arg(long)]
+        check: bool,
+    },
 }
 
 /// Reads imported files from disk.
@@ -247,6 +256,48 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
         } => with_prepared(&file, options, &PolytopeOptions::default(), |prepared| {
             run::run(prepared, &file, output.as_deref(), quiet, options)
         }),
+        Command::Fmt { files, check } => files
+            .iter()
+            .map(|file| fmt_file(file, check, options))
+            .max()
+            .unwrap_or(0),
+    }
+}
+
+/// Formats one file (in place, or only reports it with `check`).
+fn fmt_file(path: &str, check: bool, options: RenderOptions) -> u8 {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!(
+                "error[sync::cli::unreadable]: cannot read `{path}`: {}",
+                io_reason(&e)
+            );
+            return EXIT_INPUT;
+        }
+    };
+    match syncc::format::format_source(&text) {
+        Ok(formatted) if formatted == text => 0,
+        Ok(_) if check => {
+            println!("{path}");
+            EXIT_INPUT
+        }
+        Ok(formatted) => {
+            match output::write_atomic(std::path::Path::new(path), formatted.as_bytes()) {
+                Ok(()) => 0,
+                Err(message) => {
+                    eprintln!("error[sync::cli::write]: {message}");
+                    EXIT_INPUT
+                }
+            }
+        }
+        Err(error) => {
+            let mut sources = SourceMap::new();
+            sources.add(path, text, syncc::source::Origin::User);
+            let problems = [FrontendError::from(error)];
+            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            EXIT_INPUT
+        }
     }
 }
 

@@ -21,6 +21,7 @@
 
 pub mod check;
 pub mod diag;
+pub mod format;
 #[allow(unsafe_code)]
 pub mod lapack_provider;
 pub mod lmi;
