@@ -332,11 +332,21 @@ impl<'s> Printer<'s> {
     /// The position of the first `want` at or after `from`, skipping
     /// whitespace and comments; `from` if something else comes first.
     fn find(&self, from: usize, want: u8) -> usize {
+        let i = self.skip_trivia(from);
+        if self.src.as_bytes().get(i) == Some(&want) {
+            i
+        } else {
+            from
+        }
+    }
+
+    /// The position of the first byte at or after `from` that is neither
+    /// whitespace nor inside a comment.
+    fn skip_trivia(&self, from: usize) -> usize {
         let bytes = self.src.as_bytes();
         let mut i = from;
         while i < bytes.len() {
             match bytes[i] {
-                b if b == want => return i,
                 b' ' | b'\t' | b'\r' | b'\n' => i += 1,
                 b'/' if bytes.get(i + 1) == Some(&b'/') => {
                     while i < bytes.len() && bytes[i] != b'\n' {
@@ -351,23 +361,19 @@ impl<'s> Printer<'s> {
                     }
                     i += 2;
                 }
-                _ => return from,
+                _ => return i,
             }
         }
-        from
+        bytes.len()
     }
 
     /// The position after any `(`, whitespace and comments at `from`.
     fn skip_parens(&self, from: usize) -> usize {
-        let mut i = from;
-        loop {
-            let j = self.find(i, b'(');
-            if self.src.as_bytes().get(j) == Some(&b'(') {
-                i = j + 1;
-            } else {
-                return i;
-            }
+        let mut i = self.skip_trivia(from);
+        while self.src.as_bytes().get(i) == Some(&b'(') {
+            i = self.skip_trivia(i + 1);
         }
+        i
     }
 
     /// Opens a block: the current line ends with ` {` at source `brace`.
@@ -403,11 +409,40 @@ impl<'s> Printer<'s> {
         self.lines[from..to].iter().filter(|l| !l.comment).count()
     }
 
+    /// The column of each line's trailing comments: consecutive code lines
+    /// with trailing comments (no blank line between) align them.
+    fn comment_columns(&self) -> Vec<usize> {
+        let mut columns = vec![0; self.lines.len()];
+        let mut i = 0;
+        while i < self.lines.len() {
+            let aligned = |l: &Line| !l.comment && !l.trailing.is_empty() && !l.text.is_empty();
+            if !aligned(&self.lines[i]) {
+                i += 1;
+                continue;
+            }
+            let mut j = i + 1;
+            while j < self.lines.len() && aligned(&self.lines[j]) && !self.lines[j].blank_before {
+                j += 1;
+            }
+            let column = self.lines[i..j]
+                .iter()
+                .map(|l| 2 * l.indent + l.text.chars().count() + 2)
+                .max()
+                .unwrap_or(0);
+            for c in &mut columns[i..j] {
+                *c = column;
+            }
+            i = j;
+        }
+        columns
+    }
+
     fn finish(mut self) -> String {
         self.comments_before(usize::MAX);
+        let columns = self.comment_columns();
         let mut out = String::new();
         let mut prev: Option<&Line> = None;
-        for line in &self.lines {
+        for (index, line) in self.lines.iter().enumerate() {
             if let Some(p) = prev {
                 if line.blank_before && !p.opens && !line.closes {
                     out.push('\n');
@@ -417,9 +452,14 @@ impl<'s> Printer<'s> {
                 out.push_str("  ");
             }
             out.push_str(&line.text);
+            let mut width = 2 * line.indent + line.text.chars().count();
             for comment in &line.trailing {
                 if !line.text.is_empty() {
-                    out.push_str("  ");
+                    let column = columns.get(index).copied().unwrap_or(0).max(width + 2);
+                    for _ in width..column {
+                        out.push(' ');
+                    }
+                    width = column;
                 }
                 out.push_str(comment);
             }
@@ -888,9 +928,6 @@ impl<'s> Printer<'s> {
         let bytes = self.src.as_bytes();
         let stop = end(e.span).min(bytes.len());
         let mut i = self.skip_parens(start(e.span));
-        while i < stop && !(bytes[i].is_ascii_digit() || bytes[i] == b'.') {
-            i += 1;
-        }
         let from = i;
         while i < stop && (bytes[i].is_ascii_digit() || bytes[i] == b'.') {
             i += 1;
@@ -920,7 +957,7 @@ impl<'s> Printer<'s> {
         let mut prev_end: Option<usize> = None;
         for f in &u.factors {
             if let Some(p) = prev_end {
-                if self.slice(p, start(f.span)).contains('/') {
+                if self.skip_trivia(p) < start(f.span) {
                     text.push('/');
                 } else {
                     text.push(' ');

@@ -1,0 +1,459 @@
+//! Properties of `syncc::format::format_source`: idempotence, meaning
+//! preservation (the AST with spans erased is unchanged) and comment
+//! preservation, on every file of the repository that parses, on every
+//! `sync` block of docs/language.md, and on generated scenarios.
+
+use proptest::prelude::*;
+use syncc::format::{comments, format_source};
+use syncc::span::SourceId;
+
+/// The AST of `text` as JSON with every span removed.
+fn erased(text: &str) -> Option<serde_json::Value> {
+    let file = syncc::syntax::parse(SourceId(0), text).ok()?;
+    let mut value = serde_json::to_value(&file).ok()?;
+    erase(&mut value);
+    Some(value)
+}
+
+fn erase(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(map) => {
+            map.remove("span");
+            map.remove("kind_span");
+            map.remove("first");
+            let is_span = map.len() == 3
+                && map.contains_key("source")
+                && map.contains_key("start")
+                && map.contains_key("end");
+            if is_span {
+                *value = serde_json::Value::Null;
+                return;
+            }
+            for v in map.values_mut() {
+                erase(v);
+            }
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(erase),
+        _ => {}
+    }
+}
+
+fn comment_texts(text: &str) -> Vec<String> {
+    comments(text).into_iter().map(|c| c.text).collect()
+}
+
+/// Asserts the three properties on `text`, which must parse.
+fn assert_properties(name: &str, text: &str) {
+    let once = match format_source(text) {
+        Ok(t) => t,
+        Err(e) => panic!("{name}: formatting failed: {e}"),
+    };
+    let twice = match format_source(&once) {
+        Ok(t) => t,
+        Err(e) => panic!("{name}: the formatted text does not parse: {e}\n{once}"),
+    };
+    assert_eq!(once, twice, "{name}: formatting is not idempotent");
+    assert_eq!(
+        erased(text),
+        erased(&once),
+        "{name}: formatting changed the AST\n{once}"
+    );
+    assert_eq!(
+        comment_texts(text),
+        comment_texts(&once),
+        "{name}: comments lost or reordered\n{once}"
+    );
+    assert!(
+        once.is_empty() || once.ends_with('\n'),
+        "{name}: no final newline"
+    );
+}
+
+fn files_in(folder: &str) -> Vec<std::path::PathBuf> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
+    let mut files: Vec<_> = std::fs::read_dir(&root)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "sync"))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    files
+}
+
+#[test]
+fn repository_files_format_stably() {
+    let mut count = 0;
+    for folder in ["examples", "stdlib", "tests/cases/check"] {
+        for path in files_in(folder) {
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            if syncc::syntax::parse(SourceId(0), &text).is_err() {
+                continue;
+            }
+            assert_properties(&path.display().to_string(), &text);
+            count += 1;
+        }
+    }
+    assert!(count >= 6, "only {count} repository files formatted");
+}
+
+#[test]
+fn language_doc_blocks_format_stably() {
+    let doc = include_str!("../docs/language.md");
+    let mut count = 0;
+    let mut block: Option<(usize, String)> = None;
+    for (n, line) in doc.lines().enumerate() {
+        match &mut block {
+            None if line.trim_start().starts_with("```sync") => {
+                block = Some((n + 1, String::new()))
+            }
+            Some((start, text)) if line.trim_start().starts_with("```") => {
+                if syncc::syntax::parse(SourceId(0), text).is_ok() {
+                    assert_properties(&format!("docs/language.md:{start}"), text);
+                    count += 1;
+                }
+                block = None;
+            }
+            Some((_, text)) => {
+                text.push_str(line);
+                text.push('\n');
+            }
+            None => {}
+        }
+    }
+    assert!(count >= 10, "only {count} doc blocks formatted");
+}
+
+#[test]
+fn stdlib_formatting_keeps_the_checked_scenario() {
+    // The paper example checks to the same scenario before and after.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper.sync");
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let formatted = format_source(&text).unwrap_or_default();
+    let loader = syncc::source::NoFiles;
+    let (_, a) = syncc::check::check_text("paper.sync", &text, &loader);
+    let (_, b) = syncc::check::check_text("paper.sync", &formatted, &loader);
+    let (Ok(a), Ok(b)) = (a, b) else {
+        panic!("the paper example no longer checks after formatting");
+    };
+    let names = |c: &syncc::check::Checked| {
+        c.scenario
+            .as_ref()
+            .map(|s| s.robots.iter().map(|r| r.name.clone()).collect::<Vec<_>>())
+    };
+    assert_eq!(names(&a), names(&b));
+    assert_eq!(a.warnings.len(), b.warnings.len());
+}
+
+// ------------------------------------------------------------- generated --
+
+/// Separators between tokens: whitespace, newlines and comments.
+fn separator() -> impl Strategy<Value = &'static str> {
+    prop_oneof![
+        6 => Just(" "),
+        3 => Just("\n"),
+        1 => Just("\n\n"),
+        1 => Just(" /*@*/ "),
+        1 => Just(" //@\n"),
+        1 => Just("\n  //@\n"),
+    ]
+}
+
+/// Joins tokens with the separators (cycled), numbering the comments.
+fn join(tokens: &[String], seps: &[&str]) -> String {
+    let mut out = String::new();
+    for (i, t) in tokens.iter().enumerate() {
+        out.push_str(t);
+        out.push_str(if seps.is_empty() {
+            " "
+        } else {
+            seps[i % seps.len()]
+        });
+    }
+    let mut numbered = String::new();
+    for (n, part) in out.split('@').enumerate() {
+        if n > 0 {
+            numbered.push_str(&format!("c{n}"));
+        }
+        numbered.push_str(part);
+    }
+    numbered
+}
+
+#[derive(Clone, Debug)]
+enum E {
+    Num(&'static str, Option<&'static str>, bool),
+    Name(&'static str),
+    Neg(Box<E>),
+    Prime(Box<E>),
+    Bin(&'static str, Box<E>, Box<E>),
+    Call(&'static str, Vec<E>),
+    List(Vec<E>),
+}
+
+fn expr() -> impl Strategy<Value = E> {
+    let number = prop_oneof![
+        Just("2"),
+        Just("0.45"),
+        Just("1e-6"),
+        Just(".5"),
+        Just("3."),
+        Just("12.50"),
+        Just("7E+2")
+    ];
+    let unit = prop_oneof![
+        3 => Just(None),
+        1 => Just(Some("kg")),
+        1 => Just(Some("m")),
+        1 => Just(Some("m / s^2")),
+        1 => Just(Some("kg m^2")),
+        1 => Just(Some("deg")),
+        1 => Just(Some("s^-1")),
+    ];
+    let leaf = prop_oneof![
+        (number, unit, prop::bool::weighted(0.1)).prop_map(|(n, u, i)| E::Num(n, u, i)),
+        prop_oneof![
+            Just("a"),
+            Just("t"),
+            Just("q1"),
+            Just("pi"),
+            Just("s"),
+            Just("m")
+        ]
+        .prop_map(E::Name),
+    ];
+    leaf.prop_recursive(4, 24, 3, |inner| {
+        prop_oneof![
+            inner.clone().prop_map(|e| E::Neg(Box::new(e))),
+            inner.clone().prop_map(|e| E::Prime(Box::new(e))),
+            (
+                prop_oneof![Just("+"), Just("-"), Just("*"), Just("/"), Just("^")],
+                inner.clone(),
+                inner.clone()
+            )
+                .prop_map(|(op, l, r)| E::Bin(op, Box::new(l), Box::new(r))),
+            (
+                prop_oneof![Just("sin"), Just("f")],
+                prop::collection::vec(inner.clone(), 0..3)
+            )
+                .prop_map(|(f, args)| E::Call(f, args)),
+            prop::collection::vec(inner, 0..4).prop_map(E::List),
+        ]
+    })
+}
+
+/// Tokens of `e`, fully parenthesised.
+fn expr_tokens(e: &E, out: &mut Vec<String>) {
+    let wrapped = |e: &E, out: &mut Vec<String>| {
+        out.push("(".into());
+        expr_tokens(e, out);
+        out.push(")".into());
+    };
+    match e {
+        E::Num(n, u, i) => {
+            out.push((*n).into());
+            if let Some(u) = u {
+                out.extend(u.split(' ').map(String::from));
+            }
+            if *i {
+                out.push("I".into());
+            }
+        }
+        E::Name(n) => out.push((*n).into()),
+        E::Neg(x) => {
+            out.push("-".into());
+            wrapped(x, out);
+        }
+        E::Prime(x) => {
+            wrapped(x, out);
+            out.push("'".into());
+        }
+        E::Bin(op, l, r) => {
+            wrapped(l, out);
+            out.push((*op).into());
+            wrapped(r, out);
+        }
+        E::Call(f, args) => {
+            out.push(format!("{f}("));
+            for (k, a) in args.iter().enumerate() {
+                if k > 0 {
+                    out.push(",".into());
+                }
+                expr_tokens(a, out);
+            }
+            out.push(")".into());
+        }
+        E::List(items) => {
+            out.push("[".into());
+            for (k, a) in items.iter().enumerate() {
+                if k > 0 {
+                    out.push(",".into());
+                }
+                expr_tokens(a, out);
+            }
+            out.push("]".into());
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Robot {
+    values: Vec<(usize, E, Option<E>, u8)>,
+    limit: bool,
+    controller: Vec<E>,
+}
+
+fn robot() -> impl Strategy<Value = Robot> {
+    (
+        prop::collection::vec((0usize..6, expr(), prop::option::of(expr()), 0u8..4), 1..5),
+        any::<bool>(),
+        prop::collection::vec(expr(), 0..2),
+    )
+        .prop_map(|(values, limit, controller)| Robot {
+            values,
+            limit,
+            controller,
+        })
+}
+
+const PARAMS: [&str; 6] = ["m1", "m2", "l1", "lc1", "x0", "dx0"];
+const SETTINGS: [&str; 4] = ["gamma", "K", "duration", "method"];
+
+fn scenario_tokens(robots: &[Robot], graph: u8, settings: &[E], reference: &E) -> Vec<String> {
+    let mut t: Vec<String> = Vec::new();
+    let push = |s: &str, t: &mut Vec<String>| t.push(s.to_owned());
+    push("use", &mut t);
+    push("std::planar2::Planar2", &mut t);
+    push("scenario", &mut t);
+    push("gen", &mut t);
+    push("{", &mut t);
+    for (i, r) in robots.iter().enumerate() {
+        t.extend([
+            "robot".into(),
+            format!("r{i}"),
+            ":".into(),
+            "Planar2".into(),
+            "{".into(),
+        ]);
+        for (p, v, est, interval) in &r.values {
+            push(PARAMS[*p], &mut t);
+            push("=", &mut t);
+            expr_tokens(v, &mut t);
+            if let Some(e) = est {
+                push("est", &mut t);
+                expr_tokens(e, &mut t);
+            }
+            match interval {
+                1 => t.extend(["in", "[", "1", ",", "2.5", "]", "kg"].map(String::from)),
+                2 => t.extend(["±", "10", "%"].map(String::from)),
+                3 => t.extend(["+-", "0.1", "m"].map(String::from)),
+                _ => {}
+            }
+        }
+        if r.limit {
+            t.extend(
+                ["limit", "q2", "in", "[", "-", "20", ",", "20", "]", "deg"].map(String::from),
+            );
+        }
+        if !r.controller.is_empty() {
+            push("controller", &mut t);
+            push("{", &mut t);
+            for (k, e) in r.controller.iter().enumerate() {
+                push(SETTINGS[k % SETTINGS.len()], &mut t);
+                push("=", &mut t);
+                expr_tokens(e, &mut t);
+            }
+            push("}", &mut t);
+        }
+        push("}", &mut t);
+    }
+    let names: Vec<String> = (0..robots.len()).map(|i| format!("r{i}")).collect();
+    push("graph", &mut t);
+    match graph {
+        0 => {
+            push("complete(", &mut t);
+            for (k, n) in names.iter().enumerate() {
+                if k > 0 {
+                    push(",", &mut t);
+                }
+                push(n, &mut t);
+            }
+            push(")", &mut t);
+        }
+        1 => {
+            push("{", &mut t);
+            for (k, n) in names.iter().enumerate() {
+                if k > 0 {
+                    push("--", &mut t);
+                }
+                push(n, &mut t);
+            }
+            push("}", &mut t);
+        }
+        _ => {
+            push("{", &mut t);
+            push("ring(", &mut t);
+            push(&names.join(","), &mut t);
+            push(")", &mut t);
+            push("r0", &mut t);
+            push("--", &mut t);
+            push("r1", &mut t);
+            push("}", &mut t);
+        }
+    }
+    push("controller", &mut t);
+    push("{", &mut t);
+    for (k, e) in settings.iter().enumerate() {
+        push(SETTINGS[k % SETTINGS.len()], &mut t);
+        push("=", &mut t);
+        expr_tokens(e, &mut t);
+    }
+    push("}", &mut t);
+    push("reference", &mut t);
+    push("=", &mut t);
+    expr_tokens(reference, &mut t);
+    push("}", &mut t);
+    t
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn generated_scenarios_format_stably(
+        robots in prop::collection::vec(robot(), 2..4),
+        graph in 0u8..3,
+        settings in prop::collection::vec(expr(), 0..4),
+        reference in prop::collection::vec(expr(), 1..12).prop_map(E::List),
+        seps in prop::collection::vec(separator(), 1..40),
+    ) {
+        let tokens = scenario_tokens(&robots, graph, &settings, &reference);
+        let text = join(&tokens, &seps);
+        prop_assume!(syncc::syntax::parse(SourceId(0), &text).is_ok());
+        assert_properties("generated", &text);
+    }
+
+    #[test]
+    fn generated_models_format_stably(
+        lets in prop::collection::vec(expr(), 0..4),
+        rows in prop::collection::vec(prop::collection::vec(expr(), 2..3), 2..3),
+        seps in prop::collection::vec(separator(), 1..30),
+    ) {
+        let mut t: Vec<String> = ["model", "M", "{", "joints", "q1", ",", "q2", "param", "m1", ":", "kg", "m^2", "param", "l1"]
+            .map(String::from).to_vec();
+        for (k, e) in lets.iter().enumerate() {
+            t.push(if k % 2 == 0 { "let".into() } else { "const".into() });
+            t.push(format!("v{k}"));
+            t.push("=".into());
+            expr_tokens(e, &mut t);
+        }
+        t.push("inertia".into());
+        t.push("=".into());
+        expr_tokens(&E::List(rows.into_iter().map(E::List).collect()), &mut t);
+        t.extend(["gravity", "=", "auto", "}"].map(String::from));
+        let text = join(&t, &seps);
+        prop_assume!(syncc::syntax::parse(SourceId(0), &text).is_ok());
+        assert_properties("generated model", &text);
+    }
+}
