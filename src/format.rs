@@ -405,8 +405,9 @@ impl<'s> Printer<'s> {
         }
     }
 
-    fn code_lines(&self, from: usize, to: usize) -> usize {
-        self.lines[from..to].iter().filter(|l| !l.comment).count()
+    /// True when the lines `[from, to)` open a block or a broken list.
+    fn opens_block(&self, from: usize, to: usize) -> bool {
+        self.lines[from..to].iter().any(|l| l.opens)
     }
 
     /// The column of each line's trailing comments: consecutive code lines
@@ -517,11 +518,11 @@ impl<'s> Printer<'s> {
         self.close_block(end(m.span).saturating_sub(1));
     }
 
-    /// Forces a blank line between two consecutive children when either is
-    /// multi-line (or `always`).
+    /// Forces a blank line between two consecutive children when either
+    /// opens a block or a broken list (or `always`).
     fn separate(&mut self, prev: Option<(usize, usize)>, this: (usize, usize), always: bool) {
         if let Some((a, b)) = prev {
-            if always || self.code_lines(a, b) > 1 || self.code_lines(this.0, this.1) > 1 {
+            if always || self.opens_block(a, b) || self.opens_block(this.0, this.1) {
                 self.blank_at(this.0);
             }
         }
@@ -817,19 +818,30 @@ impl<'s> Printer<'s> {
     /// one element per line when it does not fit or holds a comment.
     fn tail(&mut self, e: &Expr, suffix: &str) {
         let flat = self.expr(e);
+        let fits = self.width() + flat.chars().count() + suffix.chars().count() <= MAX_WIDTH;
         let ExprKind::List(elements) = &e.kind else {
+            if fits || !self.sum_chain(e, suffix) {
+                self.push(&flat);
+                self.push(suffix);
+            }
+            return;
+        };
+        let Some(last) = elements.last() else {
             self.push(&flat);
             self.push(suffix);
             return;
         };
-        let (from, to) = (start(e.span), end(e.span));
-        let fits = self.width() + flat.chars().count() + suffix.chars().count() <= MAX_WIDTH;
-        if elements.is_empty() || (fits && !self.has_comment_in(from, to)) {
+        // The brackets themselves, inside any parentheses around the list.
+        let open = self.find(self.skip_parens(start(e.span)), b'[');
+        let mut close = self.skip_trivia(end(last.span));
+        if self.src.as_bytes().get(close) == Some(&b',') {
+            close = self.skip_trivia(close + 1);
+        }
+        if fits && !self.has_comment_in(open, close + 1) {
             self.push(&flat);
             self.push(suffix);
             return;
         }
-        let open = self.find(self.skip_parens(from), b'[');
         self.push("[");
         if let Some(line) = &mut self.cur {
             line.opens = true;
@@ -845,7 +857,6 @@ impl<'s> Printer<'s> {
             self.end(end(element.span));
         }
         self.indent = self.indent.saturating_sub(1);
-        let close = to.saturating_sub(1);
         self.comments_before(close);
         self.begin(close);
         if let Some(line) = &mut self.cur {
@@ -854,6 +865,58 @@ impl<'s> Printer<'s> {
         }
         self.push("]");
         self.push(suffix);
+    }
+
+    /// Prints a too-long sum `t0 + t1 - t2 ...` over several lines, breaking
+    /// before an operator when the next term would pass [`MAX_WIDTH`];
+    /// continuation lines are indented two levels. False (nothing printed)
+    /// when `e` is not a sum.
+    fn sum_chain(&mut self, e: &Expr, suffix: &str) -> bool {
+        let mut terms: Vec<(Option<BinaryOp>, &Expr)> = Vec::new();
+        let mut cur = e;
+        while let ExprKind::Binary { op, lhs, rhs } = &cur.kind {
+            if !matches!(op, BinaryOp::Add | BinaryOp::Sub) {
+                break;
+            }
+            terms.push((Some(*op), rhs));
+            cur = lhs;
+        }
+        if terms.is_empty() {
+            return false;
+        }
+        terms.push((None, cur));
+        terms.reverse();
+        let base = self.indent;
+        let mut prev_end = 0usize;
+        for (k, (op, term)) in terms.iter().enumerate() {
+            // The right operand of `+` or `-` is parenthesised when it is itself
+            // a sum (`a - (b - c)`).
+            let mut text = self.expr(term);
+            if let Some(op) = op {
+                if rhs_needs_parens(*op, term) {
+                    text = format!("({text})");
+                }
+                text = format!("{} {text}", op.symbol());
+            }
+            let last = k + 1 == terms.len();
+            let extra = if last { suffix.chars().count() } else { 0 };
+            let width = self.width() + 1 + text.chars().count() + extra;
+            if k > 0 && width > MAX_WIDTH && self.width() > 2 * (base + 2) {
+                self.end(prev_end);
+                self.indent = base + 2;
+                self.begin(start(term.span));
+                if let Some(line) = &mut self.cur {
+                    line.blank_before = false;
+                }
+            } else if k > 0 {
+                self.push(" ");
+            }
+            self.push(&text);
+            prev_end = end(term.span);
+        }
+        self.push(suffix);
+        self.indent = base;
+        true
     }
 
     /// `e` on one line with minimal parentheses.

@@ -438,6 +438,7 @@ proptest! {
     fn generated_models_format_stably(
         lets in prop::collection::vec(expr(), 0..4),
         rows in prop::collection::vec(prop::collection::vec(expr(), 2..3), 2..3),
+        sum in prop::collection::vec((expr(), any::<bool>()), 1..25),
         seps in prop::collection::vec(separator(), 1..30),
     ) {
         let mut t: Vec<String> = ["model", "M", "{", "joints", "q1", ",", "q2", "param", "m1", ":", "kg", "m^2", "param", "l1"]
@@ -447,6 +448,16 @@ proptest! {
             t.push(format!("v{k}"));
             t.push("=".into());
             expr_tokens(e, &mut t);
+        }
+        // A long sum, which breaks over continuation lines.
+        t.extend(["let", "long", "="].map(String::from));
+        for (k, (e, minus)) in sum.iter().enumerate() {
+            if k > 0 {
+                t.push(if *minus { "-".into() } else { "+".into() });
+            }
+            t.push("(".into());
+            expr_tokens(e, &mut t);
+            t.push(")".into());
         }
         t.push("inertia".into());
         t.push("=".into());
