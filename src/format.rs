@@ -506,6 +506,12 @@ impl<'s> Printer<'s> {
         self.begin(start(m.span));
         self.push(&format!("model {}", m.name.name));
         let brace = self.find(end(m.name.span), b'{');
+        let close = end(m.span).saturating_sub(1);
+        if m.items.is_empty() && !self.has_comment_in(brace, close) {
+            self.push(" {}");
+            self.end(end(m.span));
+            return;
+        }
         self.open_block(brace);
         let mut prev: Option<(usize, usize)> = None;
         for item in &m.items {
@@ -575,6 +581,12 @@ impl<'s> Printer<'s> {
         self.begin(start(s.span));
         self.push(&format!("scenario {}", s.name.name));
         let brace = self.find(end(s.name.span), b'{');
+        let close = end(s.span).saturating_sub(1);
+        if s.items.is_empty() && !self.has_comment_in(brace, close) {
+            self.push(" {}");
+            self.end(end(s.span));
+            return;
+        }
         self.open_block(brace);
         let mut prev: Option<((usize, usize), bool)> = None;
         for item in &s.items {

@@ -147,3 +147,29 @@ fn snapshot_disturbance_and_fleet() {
     let src = "scenario d { fleet arm[6]: Planar2 { m1 = 1 kg } disturbance arm = [0.2 N m * sin(2 * pi * t / 0.5 s), 0 N m, noise(sigma: 0.05 N m, hold: 10 ms, seed: 3)] robot e: Planar2 {} }";
     insta::assert_snapshot!(fmt(src));
 }
+
+#[test]
+fn empty_blocks_print_as_braces() {
+    assert_eq!(fmt("model M{ }"), "model M {}\n");
+    assert_eq!(fmt("scenario s{}"), "scenario s {}\n");
+    assert_eq!(fmt("model M{ // c\n}"), "model M {  // c\n}\n");
+    assert_eq!(
+        fmt("scenario s { controller {} simulate { } }"),
+        "scenario s {\n  controller {}\n  simulate {}\n}\n"
+    );
+}
+
+#[test]
+fn crlf_input_formats_to_lf() {
+    assert_eq!(
+        fmt("model M {\r\n  param m: kg // mass\r\n}\r\n"),
+        "model M {\n  param m: kg  // mass\n}\n"
+    );
+}
+
+#[test]
+fn plus_minus_keeps_its_spelling() {
+    let out = fmt("scenario s { robot a: P { m = 1 kg ± 10%  l = 2 m +- 0.1 m } }");
+    assert!(out.contains("m = 1 kg  ± 10%\n"), "{out}");
+    assert!(out.contains("l = 2 m   +- 0.1 m\n"), "{out}");
+}
