@@ -125,25 +125,40 @@ fn language_doc_blocks_format_stably() {
     assert!(count >= 10, "only {count} doc blocks formatted");
 }
 
+/// The checked scenario and models of `text` as JSON with spans erased,
+/// or `None` when it does not check.
+fn checked(name: &str, text: &str) -> Option<serde_json::Value> {
+    let (_, result) = syncc::check::check_text(name, text, &syncc::source::NoFiles);
+    let checked = result.ok()?;
+    let mut value = serde_json::json!({
+        "scenario": serde_json::to_value(&checked.scenario).ok()?,
+        "models": serde_json::to_value(&checked.models).ok()?,
+        "warnings": checked.warnings.len(),
+    });
+    erase(&mut value);
+    Some(value)
+}
+
 #[test]
-fn stdlib_formatting_keeps_the_checked_scenario() {
-    // The paper example checks to the same scenario before and after.
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper.sync");
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let formatted = format_source(&text).unwrap_or_default();
-    let loader = syncc::source::NoFiles;
-    let (_, a) = syncc::check::check_text("paper.sync", &text, &loader);
-    let (_, b) = syncc::check::check_text("paper.sync", &formatted, &loader);
-    let (Ok(a), Ok(b)) = (a, b) else {
-        panic!("the paper example no longer checks after formatting");
-    };
-    let names = |c: &syncc::check::Checked| {
-        c.scenario
-            .as_ref()
-            .map(|s| s.robots.iter().map(|r| r.name.clone()).collect::<Vec<_>>())
-    };
-    assert_eq!(names(&a), names(&b));
-    assert_eq!(a.warnings.len(), b.warnings.len());
+fn formatting_keeps_the_checked_scenario() {
+    let mut count = 0;
+    for folder in ["examples", "stdlib", "tests/cases/check"] {
+        for path in files_in(folder) {
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            let name = path.display().to_string();
+            let Some(before) = checked(&name, &text) else {
+                continue;
+            };
+            let formatted = format_source(&text).unwrap_or_default();
+            assert_eq!(
+                Some(before),
+                checked(&name, &formatted),
+                "{name}: the checked scenario changed"
+            );
+            count += 1;
+        }
+    }
+    assert!(count >= 5, "only {count} files checked");
 }
 
 // ------------------------------------------------------------- generated --
