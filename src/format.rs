@@ -180,7 +180,7 @@ fn ends_with_unit(e: &Expr) -> bool {
             ..
         } => true,
         ExprKind::Binary { op, rhs, .. } => !rhs_needs_parens(*op, rhs) && ends_with_unit(rhs),
-        ExprKind::Neg(x) => prec(x) >= PREC_NEG && ends_with_unit(x),
+        ExprKind::Neg(x) => prec(x) > PREC_NEG && ends_with_unit(x),
         _ => false,
     }
 }
@@ -411,7 +411,8 @@ impl<'s> Printer<'s> {
     }
 
     /// The column of each line's trailing comments: consecutive code lines
-    /// with trailing comments (no blank line between) align them.
+    /// at one indentation with trailing comments (no blank line between)
+    /// align them.
     fn comment_columns(&self) -> Vec<usize> {
         let mut columns = vec![0; self.lines.len()];
         let mut i = 0;
@@ -422,7 +423,11 @@ impl<'s> Printer<'s> {
                 continue;
             }
             let mut j = i + 1;
-            while j < self.lines.len() && aligned(&self.lines[j]) && !self.lines[j].blank_before {
+            while j < self.lines.len()
+                && aligned(&self.lines[j])
+                && !self.lines[j].blank_before
+                && self.lines[j].indent == self.lines[i].indent
+            {
                 j += 1;
             }
             let column = self.lines[i..j]
@@ -960,7 +965,8 @@ impl<'s> Printer<'s> {
             }
             ExprKind::Neg(x) => {
                 let inner = self.expr(x);
-                if prec(x) < PREC_NEG {
+                // `-(-a)` rather than `--a`, which reads like a graph edge.
+                if prec(x) <= PREC_NEG {
                     format!("-({inner})")
                 } else {
                     format!("-{inner}")

@@ -47,6 +47,8 @@ fn minimal_parentheses_follow_the_operator_table() {
     assert_eq!(fmt_expr("-(a * b)"), "-(a * b)");
     assert_eq!(fmt_expr("(-a) * b"), "-a * b");
     assert_eq!(fmt_expr("a * (-b)"), "a * -b");
+    assert_eq!(fmt_expr("-(-a)"), "-(-a)");
+    assert_eq!(fmt_expr("a - (-b)"), "a - -b");
     assert_eq!(fmt_expr("a ^ (-b)"), "a^(-b)");
     assert_eq!(fmt_expr("(q1 + q2)'"), "(q1 + q2)'");
     assert_eq!(fmt_expr("(q1')"), "q1'");
@@ -172,4 +174,10 @@ fn plus_minus_keeps_its_spelling() {
     let out = fmt("scenario s { robot a: P { m = 1 kg ± 10%  l = 2 m +- 0.1 m } }");
     assert!(out.contains("m = 1 kg  ± 10%\n"), "{out}");
     assert!(out.contains("l = 2 m   +- 0.1 m\n"), "{out}");
+}
+
+#[test]
+fn trailing_comments_align_only_at_one_indentation() {
+    let out = fmt("scenario s { robot a: P { x0 = [1, // one\n 2] // list\n } // robot\n }");
+    assert!(out.contains("  ]  // list\n  }  // robot\n"), "{out}");
 }
