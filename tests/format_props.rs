@@ -428,7 +428,26 @@ fn scenario_tokens(robots: &[Robot], graph: u8, settings: &[E], reference: &E) -
     push("reference", &mut t);
     push("=", &mut t);
     expr_tokens(reference, &mut t);
+    push("disturbance", &mut t);
+    push("r0", &mut t);
+    push("=", &mut t);
+    expr_tokens(reference, &mut t);
+    push("simulate", &mut t);
+    push("{", &mut t);
+    for (k, e) in settings.iter().rev().enumerate() {
+        push(SETTINGS[(k + 2) % SETTINGS.len()], &mut t);
+        push("=", &mut t);
+        expr_tokens(e, &mut t);
+    }
     push("}", &mut t);
+    t.extend(
+        [
+            "fleet", "arm", "[", "6", "]", ":", "Planar2", "{", "m1", "=", "1", "kg", "}",
+        ]
+        .map(String::from),
+    );
+    push("}", &mut t);
+    t.extend(["use", "\"./a//b.sync\""].map(String::from));
     t
 }
 

@@ -181,3 +181,8 @@ fn trailing_comments_align_only_at_one_indentation() {
     let out = fmt("scenario s { robot a: P { x0 = [1, // one\n 2] // list\n } // robot\n }");
     assert!(out.contains("  ]  // list\n  }  // robot\n"), "{out}");
 }
+
+#[test]
+fn strings_are_not_comments() {
+    assert_eq!(fmt("use   \"./a//b.sync\"\n"), "use \"./a//b.sync\"\n");
+}
