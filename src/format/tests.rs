@@ -186,3 +186,13 @@ fn trailing_comments_align_only_at_one_indentation() {
 fn strings_are_not_comments() {
     assert_eq!(fmt("use   \"./a//b.sync\"\n"), "use \"./a//b.sync\"\n");
 }
+
+#[test]
+fn snapshot_long_sums_and_matrices() {
+    let src = "model Planar3 { joints q1, q2, q3 param m1: kg param m2: kg param m3: kg param l1: m param l2: m param lc2: m param lc3: m
+let c2 = cos(q2) let c3 = cos(q3) let c23 = cos(q2 + q3)
+let a11 = m1 * lc2^2 + m2 * (l1^2 + lc2^2 + 2 * l1 * lc2 * c2) + m3 * (l1^2 + l2^2 + lc3^2 + 2 * l1 * l2 * c2 + 2 * l1 * lc3 * c23 + 2 * l2 * lc3 * c3) - m1 * l1
+inertia = [[a11, m2 * l1 * lc2 * c2 + m3 * l1 * l2 * c2, m3 * l1 * lc3 * c23], [m2 * l1 * lc2 * c2 + m3 * l1 * l2 * c2, m2 * lc2^2 + m3 * l2^2, m3 * l2 * lc3 * c3], [m3 * l1 * lc3 * c23, m3 * l2 * lc3 * c3, m3 * lc3^2]]
+gravity = auto }";
+    insta::assert_snapshot!(fmt(src));
+}
