@@ -837,7 +837,7 @@ impl<'s> Printer<'s> {
         let flat = self.expr(e);
         let fits = self.width() + flat.chars().count() + suffix.chars().count() <= MAX_WIDTH;
         let ExprKind::List(elements) = &e.kind else {
-            if fits || !self.sum_chain(e, suffix) {
+            if fits || !(self.sum_chain(e, suffix) || self.scaled_sum(e, suffix)) {
                 self.push(&flat);
                 self.push(suffix);
             }
@@ -934,6 +934,31 @@ impl<'s> Printer<'s> {
         self.push(suffix);
         self.indent = base;
         true
+    }
+
+    /// Prints a too-long `a * (t0 + t1 ...)` (or `/`) with the parenthesised
+    /// sum broken as in [`Printer::sum_chain`]. False (nothing printed) when
+    /// `e` is not of that shape.
+    fn scaled_sum(&mut self, e: &Expr, suffix: &str) -> bool {
+        let ExprKind::Binary { op, lhs, rhs } = &e.kind else {
+            return false;
+        };
+        let is_sum = matches!(
+            &rhs.kind,
+            ExprKind::Binary {
+                op: BinaryOp::Add | BinaryOp::Sub,
+                ..
+            }
+        );
+        if !matches!(op, BinaryOp::Mul | BinaryOp::Div) || !is_sum {
+            return false;
+        }
+        let mut l = self.expr(lhs);
+        if lhs_needs_parens(*op, lhs) {
+            l = format!("({l})");
+        }
+        self.push(&format!("{l} {} (", op.symbol()));
+        self.sum_chain(rhs, &format!("){suffix}"))
     }
 
     /// `e` on one line with minimal parentheses.

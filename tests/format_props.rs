@@ -493,6 +493,17 @@ proptest! {
             expr_tokens(e, &mut t);
             t.push(")".into());
         }
+        // A long sum scaled by a factor: `f * (sum)`.
+        t.extend(["let", "prod", "=", "(", "a", ")", "*", "("].map(String::from));
+        for (k, (e, minus)) in sum.iter().enumerate() {
+            if k > 0 {
+                t.push(if *minus { "-".into() } else { "+".into() });
+            }
+            t.push("(".into());
+            expr_tokens(e, &mut t);
+            t.push(")".into());
+        }
+        t.push(")".into());
         t.push("inertia".into());
         t.push("=".into());
         expr_tokens(&E::List(rows.into_iter().map(E::List).collect()), &mut t);

@@ -196,3 +196,15 @@ inertia = [[a11, m2 * l1 * lc2 * c2 + m3 * l1 * l2 * c2, m3 * l1 * lc3 * c23], [
 gravity = auto }";
     insta::assert_snapshot!(fmt(src));
 }
+
+#[test]
+fn scaled_sums_break_inside_their_parentheses() {
+    let terms = (0..12)
+        .map(|i| format!("m{i} * sin(q{i})"))
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let out = fmt(&format!("model M {{ potential = g * ({terms}) }}"));
+    assert!(out.lines().all(|l| l.len() <= MAX_WIDTH), "{out}");
+    assert!(out.contains("  potential = g * (m0 * sin(q0)"), "{out}");
+    assert!(out.contains("      + m11 * sin(q11))\n"), "{out}");
+}
