@@ -233,7 +233,7 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                 vertex_limit,
                 ..PolytopeOptions::default()
             };
-            with_prepared(&file, options, &polytope, |prepared| {
+            with_prepared(&file, options, &polytope, |prepared, _| {
                 output::vertices(prepared, robot.as_deref(), format)
             })
         }
@@ -242,15 +242,22 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             robot,
             format,
             output,
-        } => with_prepared(&file, options, &PolytopeOptions::default(), |prepared| {
-            output::lmi(prepared, robot.as_deref(), format, output.as_deref())
-        }),
-        Command::Solve { file, format } => {
-            with_prepared(&file, options, &PolytopeOptions::default(), |prepared| {
+        } => with_prepared(
+            &file,
+            options,
+            &PolytopeOptions::default(),
+            |prepared, _| output::lmi(prepared, robot.as_deref(), format, output.as_deref()),
+        ),
+        Command::Solve { file, format } => with_prepared(
+            &file,
+            options,
+            &PolytopeOptions::default(),
+            |prepared, sources| {
                 let solutions = pipeline::solve(prepared);
+                print_verdicts(prepared, &solutions, sources, &file, options);
                 output::solutions(&solutions, format, options)
-            })
-        }
+            },
+        ),
         Command::Simulate {
             file,
             format,
@@ -258,23 +265,39 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             plot,
             every,
             quiet,
-        } => with_prepared(&file, options, &PolytopeOptions::default(), |prepared| {
-            let request = output::SimulateRequest {
-                format,
-                csv: csv.as_deref(),
-                plot: plot.as_deref(),
-                every,
-                quiet,
-            };
-            output::simulate(prepared, &request, options)
-        }),
+        } => with_prepared(
+            &file,
+            options,
+            &PolytopeOptions::default(),
+            |prepared, sources| {
+                let request = output::SimulateRequest {
+                    format,
+                    csv: csv.as_deref(),
+                    plot: plot.as_deref(),
+                    every,
+                    quiet,
+                };
+                let report = |solutions: &[SolveResult]| {
+                    print_verdicts(prepared, solutions, sources, &file, options)
+                };
+                output::simulate(prepared, &request, options, &report)
+            },
+        ),
         Command::Run {
             file,
             output,
             quiet,
-        } => with_prepared(&file, options, &PolytopeOptions::default(), |prepared| {
-            run::run(prepared, &file, output.as_deref(), quiet, options)
-        }),
+        } => with_prepared(
+            &file,
+            options,
+            &PolytopeOptions::default(),
+            |prepared, sources| {
+                let report = |solutions: &[SolveResult]| {
+                    print_verdicts(prepared, solutions, sources, &file, options)
+                };
+                run::run(prepared, &file, output.as_deref(), quiet, options, &report)
+            },
+        ),
         Command::Fmt { files, check } => files
             .iter()
             .map(|file| fmt_file(file, check, options))
@@ -367,7 +390,7 @@ fn with_prepared(
     path: &str,
     options: RenderOptions,
     polytope: &PolytopeOptions,
-    then: impl FnOnce(&Prepared) -> u8,
+    then: impl FnOnce(&Prepared, &SourceMap) -> u8,
 ) -> u8 {
     let (sources, checked) = match load_checked(path, options) {
         Ok(loaded) => loaded,
@@ -387,7 +410,7 @@ fn with_prepared(
                     render_models(&prepared.warnings, &sources, path, options)
                 );
             }
-            then(&prepared)
+            then(&prepared, &sources)
         }
         Err(problems) => {
             eprint!("{}", render_models(&problems, &sources, path, options));
@@ -425,6 +448,29 @@ fn render_models(
         })
         .collect();
     diag::render(&items, sources, path, options)
+}
+
+/// One robot's LMI result.
+pub type SolveResult = Result<lmi::RobotSolution, lmi::LmiError>;
+
+/// Prints, as diagnostics pointing at the scenario, why robots' LMIs are
+/// violated or infeasible.
+fn print_verdicts(
+    prepared: &Prepared,
+    solutions: &[SolveResult],
+    sources: &SourceMap,
+    path: &str,
+    options: RenderOptions,
+) {
+    let verdicts = pipeline::verdicts(prepared, solutions);
+    if verdicts.is_empty() {
+        return;
+    }
+    let items: Vec<(&dyn miette::Diagnostic, Span)> = verdicts
+        .iter()
+        .map(|v| (v as &dyn miette::Diagnostic, v.span()))
+        .collect();
+    eprint!("{}", diag::render(&items, sources, path, options));
 }
 
 /// Renders LMI-stage errors (no source spans).

@@ -167,14 +167,14 @@ pub fn render(
     out
 }
 
-/// "could not check `x`: 2 errors, 1 warning".
+/// "`x`: 2 errors, 1 warning".
 fn summary_line(subject: &str, errors: usize, warnings: usize) -> String {
     let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
     match (errors, warnings) {
         (0, w) => format!("`{subject}`: {}", plural(w, "warning")),
-        (e, 0) => format!("could not check `{subject}`: {}", plural(e, "error")),
+        (e, 0) => format!("`{subject}`: {}", plural(e, "error")),
         (e, w) => format!(
-            "could not check `{subject}`: {}, {}",
+            "`{subject}`: {}, {}",
             plural(e, "error"),
             plural(w, "warning")
         ),

@@ -136,3 +136,127 @@ pub enum PipelineError {
     #[diagnostic(transparent)]
     Simulate(simulate::SimulateError),
 }
+
+/// The LMI stage's verdict on a robot that is not certified, as a
+/// diagnostic pointing at the scenario: which LMI fails or carries the
+/// infeasibility, by how much, and the setting to change.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum Verdict {
+    /// Given gains violate some LMI instances.
+    #[error("the gains of robot `{robot}` violate LMI ({eq}){vertex}: extreme eigenvalue {value:.4e} against margin {margin:.1e}")]
+    #[diagnostic(
+        code(sync::lmi::violated),
+        help("remove the fixed `Ks`/`H` to let syncc synthesise gains, or change them until every instance holds (see `syncc solve`)")
+    )]
+    Violated {
+        /// The robot.
+        #[label("robot `{robot}`")]
+        robot_span: crate::span::Span,
+        /// The fixed gain that fails, when one was given.
+        #[label("this gain fails ({eq})")]
+        gain: Option<crate::span::Span>,
+        /// The robot's name.
+        robot: String,
+        /// The equation.
+        eq: &'static str,
+        /// ` at vertex k`, or empty.
+        vertex: String,
+        /// The extreme eigenvalue.
+        value: f64,
+        /// The margin.
+        margin: f64,
+    },
+    /// A stage is infeasible.
+    #[error("the LMIs of robot `{robot}` are infeasible in stage {stage}: {advice}")]
+    #[diagnostic(code(sync::lmi::infeasible), help("{advice}"))]
+    Infeasible {
+        /// The robot.
+        #[label("robot `{robot}`")]
+        robot_span: crate::span::Span,
+        /// The setting to relax.
+        #[label("{what}")]
+        setting: Option<crate::span::Span>,
+        /// The robot's name.
+        robot: String,
+        /// The stage.
+        stage: u8,
+        /// What to change there.
+        what: String,
+        /// The advice.
+        advice: String,
+    },
+}
+
+impl Verdict {
+    /// The main span.
+    pub fn span(&self) -> crate::span::Span {
+        match self {
+            Verdict::Violated { robot_span, .. } | Verdict::Infeasible { robot_span, .. } => {
+                *robot_span
+            }
+        }
+    }
+}
+
+/// A [`Verdict`] for every robot whose LMIs are violated or infeasible.
+pub fn verdicts(
+    prepared: &Prepared,
+    solutions: &[Result<RobotSolution, lmi::LmiError>],
+) -> Vec<Verdict> {
+    let mut out = Vec::new();
+    for (robot, solution) in prepared.scenario.robots.iter().zip(solutions) {
+        let Ok(solution) = solution else { continue };
+        let spans = &robot.controller.spans;
+        match solution.status {
+            lmi::Status::Violated => {
+                let Some(worst) = solution
+                    .lmis
+                    .iter()
+                    .filter(|c| !c.holds)
+                    .max_by(|a, b| a.violation.total_cmp(&b.violation))
+                else {
+                    continue;
+                };
+                let gain = if worst.eq == "19" { spans.ks } else { spans.h };
+                out.push(Verdict::Violated {
+                    robot_span: robot.span,
+                    gain,
+                    robot: robot.name.clone(),
+                    eq: worst.eq,
+                    vertex: worst
+                        .vertex
+                        .map_or_else(String::new, |v| format!(" at vertex {v}")),
+                    value: worst.extreme_eigenvalue,
+                    margin: worst.margin,
+                });
+            }
+            lmi::Status::Infeasible => {
+                let Some(infeasibility) = &solution.infeasibility else {
+                    continue;
+                };
+                let (setting, what) = match &infeasibility.suggestion {
+                    lmi::Suggestion::RaiseGamma { .. } => {
+                        (Some(spans.gamma), "raise gamma here".to_owned())
+                    }
+                    lmi::Suggestion::LowerMargin { .. } => {
+                        (Some(spans.margin), "lower the margin here".to_owned())
+                    }
+                    lmi::Suggestion::NarrowIntervals { .. } => (None, String::new()),
+                    lmi::Suggestion::ChangeWeights { .. } => {
+                        (Some(spans.block), "change H1, H2 or J here".to_owned())
+                    }
+                };
+                out.push(Verdict::Infeasible {
+                    robot_span: robot.span,
+                    setting,
+                    robot: robot.name.clone(),
+                    stage: infeasibility.stage,
+                    what,
+                    advice: infeasibility.suggestion.advice(),
+                });
+            }
+            lmi::Status::Certified | lmi::Status::SolverFailed => {}
+        }
+    }
+    out
+}

@@ -147,6 +147,24 @@ pub struct Controller {
     pub fixed_ks: Option<DMatrix<f64>>,
     /// A fixed storage matrix H to verify instead of synthesising.
     pub fixed_h: Option<DMatrix<f64>>,
+    /// Where the settings were written, for diagnostics of later stages.
+    pub spans: ControllerSpans,
+}
+
+/// Where a robot's controller settings were written (the block when a
+/// setting took its default).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ControllerSpans {
+    /// The `controller` block.
+    pub block: Span,
+    /// `gamma`'s value.
+    pub gamma: Span,
+    /// `margin`'s value.
+    pub margin: Span,
+    /// `Ks`'s value, when fixed.
+    pub ks: Option<Span>,
+    /// `H`'s value, when fixed.
+    pub h: Option<Span>,
 }
 
 /// The objective of the LMI solve (NOTES §4).

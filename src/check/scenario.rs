@@ -822,6 +822,13 @@ fn check_controller(
         objective: objective?,
         fixed_ks: fixed_ks?,
         fixed_h: fixed_h?,
+        spans: ir::ControllerSpans {
+            block: block_span,
+            gamma: gamma?.1,
+            margin: margin?.1,
+            ks: settings.get("Ks").map(|s| s.value.span),
+            h: settings.get("H").map(|s| s.value.span),
+        },
     })
 }
 

@@ -334,8 +334,14 @@ pub fn render_diagnostic(e: &dyn miette::Diagnostic) -> String {
 }
 
 /// `syncc simulate`.
-pub fn simulate(prepared: &Prepared, request: &SimulateRequest<'_>, options: RenderOptions) -> u8 {
+pub fn simulate(
+    prepared: &Prepared,
+    request: &SimulateRequest<'_>,
+    options: RenderOptions,
+    report: &dyn Fn(&[super::SolveResult]),
+) -> u8 {
     let solutions = pipeline::solve(prepared);
+    report(&solutions);
     let gains = match gains_or_exit(&solutions, prepared, options) {
         Ok(g) => g,
         Err(code) => return code,

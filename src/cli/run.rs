@@ -22,6 +22,7 @@ pub fn run(
     output: Option<&str>,
     quiet: bool,
     options: RenderOptions,
+    report: &dyn Fn(&[super::SolveResult]),
 ) -> u8 {
     let name = &prepared.scenario.name;
     let target = output.map_or_else(|| Path::new("out").join(name), PathBuf::from);
@@ -43,6 +44,7 @@ pub fn run(
     let started = Instant::now();
     let solutions = pipeline::solve(prepared);
     timings.push(("solve and certify", started.elapsed()));
+    report(&solutions);
     let certified = solutions
         .iter()
         .all(|s| matches!(s, Ok(s) if !s.status.is_failure()));
