@@ -10,6 +10,7 @@ mod error;
 mod lower;
 #[cfg(test)]
 mod tests;
+mod trivia;
 
 pub use error::SyntaxError;
 
@@ -67,42 +68,21 @@ pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
 /// so that recursion in the parser, the lowering and every later stage
 /// stays bounded. Brackets inside comments and strings are not counted.
 fn check_nesting(source: SourceId, text: &str) -> Result<(), SyntaxError> {
-    let bytes = text.as_bytes();
     let mut depth = 0usize;
-    let mut i = 0usize;
-    while i < bytes.len() {
-        match bytes[i] {
-            b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                while i < bytes.len() && bytes[i] != b'\n' && bytes[i] != b'\r' {
-                    i += 1;
-                }
-            }
-            b'/' if bytes.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
-                    i += 1;
-                }
-                i += 1;
-            }
-            b'"' => {
-                i += 1;
-                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'(' | b'[' | b'{' => {
+    for (range, piece) in trivia::pieces(text) {
+        match piece {
+            trivia::Piece::Code(b'(' | b'[' | b'{') => {
                 depth += 1;
                 if depth > MAX_NESTING {
                     return Err(SyntaxError::TooDeep {
-                        span: Span::new(source, i, i + 1),
+                        span: Span::new(source, range.start, range.end),
                         limit: MAX_NESTING,
                     });
                 }
             }
-            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            trivia::Piece::Code(b')' | b']' | b'}') => depth = depth.saturating_sub(1),
             _ => {}
         }
-        i += 1;
     }
     Ok(())
 }

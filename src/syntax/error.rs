@@ -352,20 +352,12 @@ fn help_for(positives: &[Rule], rest: &str) -> String {
     "check the syntax against docs/language.md".to_owned()
 }
 
-/// How many `{` are still open at the end of `text` (comments skipped).
+/// How many `{` are still open at the end of `text` (comments and strings
+/// skipped).
 fn unclosed_braces(text: &str) -> usize {
-    let mut depth = 0usize;
-    let mut in_comment = false;
-    let mut previous = '\0';
-    for c in text.chars() {
-        match c {
-            '\n' | '\r' => in_comment = false,
-            '/' if previous == '/' => in_comment = true,
-            '{' if !in_comment => depth += 1,
-            '}' if !in_comment => depth = depth.saturating_sub(1),
-            _ => {}
-        }
-        previous = c;
-    }
-    depth
+    super::trivia::pieces(text).fold(0usize, |depth, (_, piece)| match piece {
+        super::trivia::Piece::Code(b'{') => depth + 1,
+        super::trivia::Piece::Code(b'}') => depth.saturating_sub(1),
+        _ => depth,
+    })
 }

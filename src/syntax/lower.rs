@@ -545,44 +545,18 @@ impl Lower {
     }
 }
 
-/// The length of `text` up to the end of its last byte that is neither
-/// whitespace nor inside a comment.
+/// The length of `text` up to the end of its last piece that is neither
+/// whitespace nor a comment.
 fn meaningful_len(text: &str) -> usize {
-    let bytes = text.as_bytes();
-    let mut end = 0;
-    let mut i = 0;
-    while i < bytes.len() {
-        match bytes[i] {
-            b' ' | b'\t' | b'\r' | b'\n' => i += 1,
-            b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                while i < bytes.len() && bytes[i] != b'\n' && bytes[i] != b'\r' {
-                    i += 1;
-                }
-            }
-            b'/' if bytes.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
-                    i += 1;
-                }
-                i += 2;
-            }
-            b'"' => {
-                i += 1;
-                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
-                    i += 1;
-                }
-                i += 1;
-                end = i.min(bytes.len());
-            }
-            _ => {
-                // Advance by one UTF-8 character.
-                let width = text[i..].chars().next().map_or(1, char::len_utf8);
-                i += width;
-                end = i;
-            }
-        }
-    }
-    end
+    super::trivia::pieces(text)
+        .filter(|(_, piece)| {
+            !matches!(
+                piece,
+                super::trivia::Piece::Whitespace | super::trivia::Piece::Comment
+            )
+        })
+        .last()
+        .map_or(0, |(range, _)| range.end)
 }
 
 /// Builds a node one level above children of depth `child_depth`, refusing
