@@ -50,46 +50,22 @@ pub struct Comment {
 
 /// Every comment of `text` in order, skipping string literals.
 pub fn comments(text: &str) -> Vec<Comment> {
-    let bytes = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0usize;
-    while i < bytes.len() {
-        match bytes[i] {
-            b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                let start = i;
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-                out.push(Comment {
-                    start,
-                    end: i,
-                    text: text[start..i].trim_end().to_owned(),
-                });
+    crate::syntax::trivia::pieces(text)
+        .filter(|(_, piece)| *piece == crate::syntax::trivia::Piece::Comment)
+        .map(|(range, _)| {
+            let body = &text[range.clone()];
+            let text = if body.starts_with("//") {
+                body.trim_end()
+            } else {
+                body
+            };
+            Comment {
+                start: range.start,
+                end: range.end,
+                text: text.to_owned(),
             }
-            b'/' if bytes.get(i + 1) == Some(&b'*') => {
-                let start = i;
-                i += 2;
-                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
-                    i += 1;
-                }
-                i = (i + 2).min(bytes.len());
-                out.push(Comment {
-                    start,
-                    end: i,
-                    text: text[start..i].to_owned(),
-                });
-            }
-            b'"' => {
-                i += 1;
-                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
-                    i += 1;
-                }
-                i += 1;
-            }
-            _ => i += 1,
-        }
-    }
-    out
+        })
+        .collect()
 }
 
 /// One output line before rendering.

@@ -10,7 +10,7 @@ mod error;
 mod lower;
 #[cfg(test)]
 mod tests;
-mod trivia;
+pub(crate) mod trivia;
 
 pub use error::SyntaxError;
 

@@ -8,7 +8,7 @@ use std::ops::Range;
 
 /// What a piece of source text is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Piece {
+pub(crate) enum Piece {
     /// `// ...` to the end of the line, or `/* ... */`.
     Comment,
     /// `"..."` (an unterminated one ends at the end of the line).
@@ -20,12 +20,12 @@ pub(super) enum Piece {
 }
 
 /// The pieces of `text`, in order, with their byte ranges.
-pub(super) fn pieces(text: &str) -> Pieces<'_> {
+pub(crate) fn pieces(text: &str) -> Pieces<'_> {
     Pieces { text, at: 0 }
 }
 
 /// Iterator of [`pieces`].
-pub(super) struct Pieces<'a> {
+pub(crate) struct Pieces<'a> {
     text: &'a str,
     at: usize,
 }
