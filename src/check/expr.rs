@@ -445,12 +445,7 @@ impl Checker<'_> {
                     a.dim.per(b.dim)
                 };
                 let Some(dim) = dim else {
-                    self.errors.push(CheckError::BadPower {
-                        span,
-                        expected: "a unit with small exponents",
-                        found: "an exponent overflow".to_owned(),
-                        help: "simplify the expression's units",
-                    });
+                    self.errors.push(exponent_overflow(span));
                     return None;
                 };
                 let n = if op == BinaryOp::Mul {
@@ -486,18 +481,11 @@ impl Checker<'_> {
                         });
                         return None;
                     };
-                    match a.dim.powi(n) {
-                        Some(d) => d,
-                        None => {
-                            self.errors.push(CheckError::BadPower {
-                                span,
-                                expected: "a unit with small exponents",
-                                found: "an exponent overflow".to_owned(),
-                                help: "simplify the expression's units",
-                            });
-                            return None;
-                        }
-                    }
+                    let Some(d) = a.dim.powi(n) else {
+                        self.errors.push(exponent_overflow(span));
+                        return None;
+                    };
+                    d
                 };
                 (node(ExprNode::Pow(a.expr, b.expr)), dim)
             }
@@ -826,6 +814,17 @@ impl Checker<'_> {
             return None;
         }
         Some(value)
+    }
+}
+
+/// The dimension of a product, quotient or power at `span` overflows the
+/// exponent range.
+fn exponent_overflow(span: Span) -> CheckError {
+    CheckError::BadPower {
+        span,
+        expected: "a unit with small exponents",
+        found: "an exponent overflow".to_owned(),
+        help: "simplify the expression's units",
     }
 }
 
