@@ -13,7 +13,7 @@ use syncc::source::MemoryFiles;
 
 const PAPER: &str = include_str!("../examples/paper.sync");
 
-fn scenario() -> syncc::check::ir::Scenario {
+fn scenario() -> syncc::ir::Scenario {
     match check_text("paper.sync", PAPER, &MemoryFiles::default()).1 {
         Ok(checked) => match checked.scenario {
             Some(s) => s,

@@ -9,12 +9,11 @@
 
 pub mod error;
 mod expr;
-pub mod ir;
+use crate::ir;
 mod model;
 mod scenario;
 #[cfg(test)]
 mod tests;
-pub mod units;
 
 pub use error::CheckError;
 pub use scenario::DEFAULT_MARGIN;

@@ -8,13 +8,15 @@
 //! | stage | module | input | output |
 //! |---|---|---|---|
 //! | parse | [`syntax`] | source text | pest pairs, lowered to [`syntax::ast::File`] |
-//! | check | [`check`] | [`syntax::ast::File`]s + stdlib | [`check::ir::Scenario`] (resolved, unit-checked) |
-//! | models | [`models`] | [`check::ir::Model`] | [`models::SymbolicModel`], compiled tapes, model checks |
+//! | check | [`check`] | [`syntax::ast::File`]s + stdlib | [`ir::Scenario`] (resolved, unit-checked) |
+//! | models | [`models`] | [`ir::Model`] | [`models::SymbolicModel`], compiled tapes, model checks |
 //! | symbolic | [`symbolic`] | expressions | hash-consed DAG, derivatives, intervals, evaluation tapes |
 //! | polytope | [`polytope`] | inertia matrix + uncertainty box | [`polytope::Polytope`]: the sound vertex set of eq. 20 |
 //! | lmi | [`lmi`] | [`lmi::RobotLmiInput`] | [`lmi::LmiProgram`], [`lmi::RobotSolution`] with its certificate |
 //! | simulate | [`simulate`] | [`simulate::Network`] | [`simulate::Comparison`]: both closed loops' metrics |
 //!
+//! [`ir`] is the checked intermediate representation every stage after the
+//! check consumes; [`units`] owns physical dimensions and the unit table.
 //! [`pipeline`] joins the stages after the check for the CLI's subcommands;
 //! [`diag`] renders every stage's diagnostics; [`lapack_provider`] supplies
 //! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust.
@@ -27,6 +29,7 @@
 pub mod check;
 pub mod diag;
 pub mod format;
+pub mod ir;
 #[allow(unsafe_code)]
 pub mod lapack_provider;
 pub mod lmi;
@@ -38,3 +41,4 @@ pub mod source;
 pub mod span;
 pub mod symbolic;
 pub mod syntax;
+pub mod units;

@@ -20,7 +20,7 @@ mod tests;
 
 pub use error::ModelError;
 
-use crate::check::ir::{self, ExprNode, Func};
+use crate::ir::{self, ExprNode, Func};
 use crate::lmi::{RobotLmiInput, VertexInput};
 use crate::polytope::{self, ParamRange, Polytope, PolytopeOptions, UncertaintyBox};
 use crate::simulate::{self, Disturbance, Manipulator, Network, Reference, RobotSpec};

@@ -2,7 +2,7 @@
 //! their checks per robot, vertex sets, LMI inputs, the solve, and the two
 //! closed-loop simulations. Pure functions on data; the CLI does the I/O.
 
-use crate::check::ir;
+use crate::ir;
 use crate::lmi::{self, RobotLmiInput, RobotSolution, SolveOptions};
 use crate::models::{self, ModelError, SymbolicModel};
 use crate::polytope::{Polytope, PolytopeOptions};

@@ -22,6 +22,7 @@
 //! and benches; production runs go through compiled models implementing
 //! [`Manipulator`].
 
+mod error;
 pub mod example;
 mod linalg;
 mod metrics;
@@ -44,147 +45,8 @@ pub use report::{Comparison, PairComparison};
 pub use signal::{Disturbance, FnDisturbance, FnReference, GaussianZoh, Reference, SineReference};
 pub use sink::{CsvSink, MemorySink, Sample, Tee, Trajectory, TrajectorySink};
 
+pub use error::SimulateError;
 use metrics::Accumulator;
-
-/// Errors of the simulation stage.
-#[derive(Debug, Clone, PartialEq, thiserror::Error, miette::Diagnostic)]
-pub enum SimulateError {
-    /// A robot's state became non-finite or left the sane bound.
-    #[error(
-        "robot {robot} diverged at t = {time:.6} s: expected |{quantity}| <= {bound:e}, found {value:e}"
-    )]
-    #[diagnostic(
-        code(sync::simulate::diverged),
-        help("reduce the step size, check the gains and models, or raise the divergence bound")
-    )]
-    Diverged {
-        /// Robot name.
-        robot: String,
-        /// Time of the first offending sample (s).
-        time: f64,
-        /// Which state component.
-        quantity: String,
-        /// Its value.
-        value: f64,
-        /// The bound in force.
-        bound: f64,
-    },
-    /// The adaptive integrator needed a step below its minimum.
-    #[error("step size too small at t = {time:.6} s: expected a step >= {min_step:e} s, found {step:e} s")]
-    #[diagnostic(
-        code(sync::simulate::step_too_small),
-        help("loosen rtol/atol, lower the minimum step, or check the system for a singularity")
-    )]
-    StepTooSmall {
-        /// Time reached (s).
-        time: f64,
-        /// The rejected step (s).
-        step: f64,
-        /// The minimum step (s).
-        min_step: f64,
-    },
-    /// The adaptive integrator exhausted its step budget.
-    #[error("too many steps at t = {time:.6} s: expected at most {max_steps} steps")]
-    #[diagnostic(
-        code(sync::simulate::too_many_steps),
-        help("loosen rtol/atol or raise the step budget")
-    )]
-    TooManySteps {
-        /// Time reached (s).
-        time: f64,
-        /// The budget.
-        max_steps: usize,
-    },
-    /// The plant's inertia matrix could not be factorised.
-    #[error("inertia of robot {robot} is not positive definite at t = {time:.6} s")]
-    #[diagnostic(
-        code(sync::simulate::not_positive_definite),
-        help("check the plant model's inertia matrix and parameters")
-    )]
-    InertiaNotPositiveDefinite {
-        /// Robot name.
-        robot: String,
-        /// Time (s).
-        time: f64,
-    },
-    /// A shape does not match the number of joints or robots.
-    #[error("wrong size of {what} for {robot}: expected {expected}, found {found}")]
-    #[diagnostic(
-        code(sync::simulate::dimension),
-        help("give every robot matrices and vectors of the reference's joint count")
-    )]
-    Dimension {
-        /// Robot name (or `network`).
-        robot: String,
-        /// Which item.
-        what: String,
-        /// Expected size.
-        expected: usize,
-        /// Found size.
-        found: usize,
-    },
-    /// A neighbour index is out of range or a self-loop.
-    #[error("bad neighbour of {robot}: expected an index below {robots} other than its own, found {neighbour}")]
-    #[diagnostic(
-        code(sync::simulate::graph),
-        help("list only other robots of the network as neighbours")
-    )]
-    Graph {
-        /// Robot name.
-        robot: String,
-        /// The offending index.
-        neighbour: usize,
-        /// Number of robots.
-        robots: usize,
-    },
-    /// A gain, weight or initial value is NaN or infinite.
-    #[error("non-finite {what} for {robot}: expected finite numbers")]
-    #[diagnostic(
-        code(sync::simulate::non_finite_input),
-        help("give finite gains, weights and initial states")
-    )]
-    NonFiniteInput {
-        /// Robot name.
-        robot: String,
-        /// Which item.
-        what: String,
-    },
-    /// The network has no robots.
-    #[error("empty network: expected at least one robot, found none")]
-    #[diagnostic(code(sync::simulate::empty), help("add robots to the network"))]
-    EmptyNetwork,
-    /// A configuration value is out of range.
-    #[error("invalid {what}: expected {expected}, found {found}")]
-    #[diagnostic(code(sync::simulate::config), help("fix the simulation settings"))]
-    InvalidConfig {
-        /// Which setting.
-        what: String,
-        /// What it must be.
-        expected: String,
-        /// What it was.
-        found: f64,
-    },
-    /// The trajectory sink failed (e.g. the writer returned an error).
-    #[error("trajectory output failed: {message}")]
-    #[diagnostic(
-        code(sync::simulate::sink),
-        help("check that the trajectory destination is writable")
-    )]
-    Sink {
-        /// The sink's message.
-        message: String,
-    },
-    /// Drawing the figure failed.
-    #[error("plot failed: {message}")]
-    #[diagnostic(
-        code(sync::simulate::plot),
-        help("give the plot at least one trajectory with two samples")
-    )]
-    Plot {
-        /// The plotting library's message.
-        message: String,
-    },
-}
 
 /// Integration method.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -2,8 +2,8 @@
 //! graph and physics. Every variant is data (spans and the facts behind its
 //! message and help); warnings carry `severity(Warning)`.
 
-use crate::check::units::Dim;
 use crate::span::Span;
+use crate::units::Dim;
 use miette::Diagnostic;
 use thiserror::Error;
 

@@ -7,10 +7,10 @@
 //! list and the expression becomes `None`, so one mistake does not cascade.
 
 use super::error::{suggest, CheckError};
-use super::ir::{Expr, ExprNode, Func};
-use super::units::{self, Dim};
+use crate::ir::{Expr, ExprNode, Func};
 use crate::span::Span;
 use crate::syntax::ast::{self, BinaryOp, ExprKind};
+use crate::units::{self, Dim};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 

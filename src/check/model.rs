@@ -4,10 +4,10 @@
 
 use super::error::CheckError;
 use super::expr::{node, Binding, Checker, Scope, Typed};
-use super::ir::{self, Coriolis, Env, ExprNode, Gravity, ModelParam};
-use super::units::Dim;
+use crate::ir::{self, Coriolis, Env, ExprNode, Gravity, ModelParam};
 use crate::span::Span;
 use crate::syntax::ast::{DefinitionValue, ModelDecl, ModelItem};
+use crate::units::Dim;
 use std::collections::BTreeMap;
 
 /// Deepest expression a chain of `let`s may build; every later walk over a

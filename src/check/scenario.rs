@@ -4,13 +4,13 @@
 
 use super::error::{one_of, suggest, CheckError};
 use super::expr::{Checker, Scope, Typed};
-use super::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
-use super::units::Dim;
+use crate::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
 use crate::span::Span;
 use crate::syntax::ast::{
     Bounds, GraphItem, IntervalKind, ParamValue, RobotDecl, RobotItem, ScenarioDecl, ScenarioItem,
     SettingsBlock,
 };
+use crate::units::Dim;
 use nalgebra::DMatrix;
 use std::collections::BTreeMap;
 

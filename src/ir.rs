@@ -5,8 +5,8 @@
 //! LMIs, simulation) consume. Model expressions stay symbolic ([`Expr`]);
 //! everything a scenario states is a number or a matrix.
 
-use crate::check::units::Dim;
 use crate::span::Span;
+use crate::units::Dim;
 use nalgebra::DMatrix;
 use serde::Serialize;
 use std::sync::Arc;
