@@ -1,5 +1,5 @@
 //! Tape evaluation of planar2's A, B, C for one state against a hand-written
-//! Rust planar2 (NOTES §6). Run: `cargo bench --bench symbolic_tape`.
+//! Rust planar2 (docs/paper.md §6). Run: `cargo bench --bench symbolic_tape`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use syncc::symbolic::models::planar2;

@@ -167,7 +167,7 @@ pub struct ControllerSpans {
     pub h: Option<Span>,
 }
 
-/// The objective of the LMI solve (NOTES §4).
+/// The objective of the LMI solve (docs/paper.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Objective {

@@ -6,7 +6,7 @@
 //! Owns: `src/lmi.rs`, `src/lmi/**`. Inputs are plain numbers
 //! ([`RobotLmiInput`]); the front end and the polytope stage produce them.
 //!
-//! Two stages per robot (NOTES §4): stage 1 in H with (18) and (20) at every
+//! Two stages per robot (docs/paper.md §4): stage 1 in H with (18) and (20) at every
 //! vertex; stage 2 in Ks with (19) for the robot's degree, H fixed from stage
 //! 1 (or given). Every LMI carries the margin eps (`<= -eps I` / `>= eps I`).
 //! See `docs/lmi-format.md` for the objectives, the margin semantics and the

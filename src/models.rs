@@ -230,7 +230,7 @@ pub fn uncertainty_box(robot: &ir::Robot) -> UncertaintyBox {
     }
 }
 
-/// The skew symmetry of `A'/2 - B` (NOTES §1): an identity in the joint
+/// The skew symmetry of `A'/2 - B` (docs/paper.md §1): an identity in the joint
 /// variables that must hold for every parameter value; it is checked once per
 /// model, sampling parameters over `robot`'s box.
 pub fn check_skew_symmetry(

@@ -1,5 +1,5 @@
 //! The polytope stage: owns the sound vertex set `D_v` of an inertia matrix
-//! `D = A(q, delta)` over an uncertainty box (NOTES §5, LMI (20)).
+//! `D = A(q, delta)` over an uncertainty box (docs/paper.md §5, LMI (20)).
 //!
 //! 1. Atom analysis: `D` is expanded ([`ExprPool::expand`], trigonometric
 //!    canonical form) into a polynomial whose symbols are the *atoms*:

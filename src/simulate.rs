@@ -6,7 +6,7 @@
 //!   [`Reference`] and disturbances [`Disturbance`] (deterministic closures,
 //!   seeded zero-order-held Gaussian noise [`GaussianZoh`]);
 //! - the closed loop of eq. 1 + eq. 2 (+ eq. 11) over a [`Network`]
-//!   ([`ClosedLoop`]), with e, q, q' per NOTES §2-3;
+//!   ([`ClosedLoop`]), with e, q, q' per docs/paper.md §2-3;
 //! - the integrators ([`ode`]: fixed-step RK4, adaptive Dormand–Prince 5(4)
 //!   with dense output), generic over [`OdeSystem`];
 //! - the metrics ([`RunMetrics`]: pairwise MSE, transient time, tracking

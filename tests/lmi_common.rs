@@ -1,11 +1,11 @@
-//! Test data shared by the `lmi_*` tests: the paper's example arms (NOTES §6)
+//! Test data shared by the `lmi_*` tests: the paper's example arms (docs/paper.md §6)
 //! with vertex matrices from corner evaluation of the inertia.
 #![allow(dead_code)]
 
 use nalgebra::DMatrix;
 use syncc::lmi::{RobotLmiInput, VertexInput};
 
-/// Two-link inertia of NOTES §6 (eq. 26), I_k = m_k l_k^2 / 12, lc = 0.3 m.
+/// Two-link inertia of docs/paper.md §6 (eq. 26), I_k = m_k l_k^2 / 12, lc = 0.3 m.
 pub fn inertia(m1: f64, m2: f64, l1: f64, l2: f64, c2: f64) -> DMatrix<f64> {
     let lc = 0.3;
     let i1 = m1 * l1 * l1 / 12.0;
@@ -63,7 +63,7 @@ pub fn paper_arms() -> Vec<RobotLmiInput> {
     ]
 }
 
-/// The paper's printed gains (NOTES §7).
+/// The paper's printed gains (docs/paper.md §7).
 pub fn paper_gains() -> (DMatrix<f64>, DMatrix<f64>) {
     (
         DMatrix::from_row_slice(2, 2, &[4.314, -0.0441, -0.0441, 4.523]),

@@ -1,4 +1,4 @@
-//! The paper example (NOTES §6/§7) through the LMI stage: synthesis, the
+//! The paper example (docs/paper.md §6/§7) through the LMI stage: synthesis, the
 //! certificate re-checked independently, the paper's gains, infeasibility,
 //! the objectives, caching and input errors.
 
@@ -136,7 +136,7 @@ fn paper_gains_violate_19() {
     assert_eq!(sol.iterations, 0, "verification must not solve");
     let c19 = sol.lmis.iter().find(|c| c.eq == "19").expect("19");
     assert!(!c19.holds);
-    // NOTES §7 says "about +2.1"; measured here: +2.0753.
+    // docs/paper.md §7 quotes the value measured here: +2.0753.
     assert!(
         (c19.extreme_eigenvalue - 2.0753).abs() < 1e-4,
         "(19) max eig {}",
@@ -242,7 +242,7 @@ fn max_sync_gain_is_certified_and_larger_than_feasible() {
     let g = sol.sync_gain.expect("gain");
     let g0 = feasible.sync_gain.expect("gain");
     assert!(g > g0 + 0.5, "max gain {g} vs feasible {g0}");
-    // Hand check of NOTES §7: for H = hI, k <= roughly 2.8 at h near 4.4;
+    // Hand check of docs/paper.md §7: for H = hI, k <= roughly 2.8 at h near 4.4;
     // with the H of stage 1 the bound is lower still.
     assert!(g < 2.8, "gain {g}");
     let (e18, e19, e20) = recheck(

@@ -1,4 +1,4 @@
-//! The polytope stage on the paper's example (arm 1, NOTES §6): snapshot of
+//! The polytope stage on the paper's example (arm 1, docs/paper.md §6): snapshot of
 //! the rendering, the soundness property of the lifted vertex set, and the
 //! counter-test showing that the naive unlifted vertex set misses a
 //! violation.

@@ -1,4 +1,4 @@
-//! The paper example (NOTES §6) end to end: step-size convergence of the
+//! The paper example (docs/paper.md §6) end to end: step-size convergence of the
 //! MSE, the Fig. 1 claim (measured), the table snapshot, JSON, CSV and SVG
 //! outputs, determinism, progress.
 
@@ -11,7 +11,7 @@ use syncc::simulate::{
     SimConfig, Tee,
 };
 
-/// Ks = 1.5 I, inside the range NOTES §7 derives for H = h I (k in ~[0.7, 2.8]).
+/// Ks = 1.5 I, inside the range docs/paper.md §7 derives for H = h I (k in ~[0.7, 2.8]).
 fn ks() -> DMatrix<f64> {
     DMatrix::from_diagonal_element(2, 2, 1.5)
 }

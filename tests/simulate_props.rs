@@ -1,5 +1,5 @@
 //! Property tests: the reference Planar2 model satisfies the skew-symmetry
-//! property the theory needs (NOTES §1), seeded noise is held and pure, and
+//! property the theory needs (docs/paper.md §1), seeded noise is held and pure, and
 //! the step count covers the span.
 
 use nalgebra::{DMatrix, DVector};

@@ -1,4 +1,4 @@
-//! Model checks on the reference models (planar2 from NOTES §6, a 3-link
+//! Model checks on the reference models (planar2 from docs/paper.md §6, a 3-link
 //! Lagrangian rod arm) and on deliberately broken models, with snapshots of
 //! the structured results.
 
@@ -88,7 +88,7 @@ fn auto_coriolis_reproduces_the_paper_b_and_satisfies_skew_symmetry() {
 
 #[test]
 fn gravity_from_potential_matches_the_paper_c() {
-    // P = (m1 lc1 + m2 l1) g sin q1 + m2 lc2 g sin(q1 + q2): dP/dq = C of NOTES §6
+    // P = (m1 lc1 + m2 l1) g sin q1 + m2 lc2 g sin(q1 + q2): dP/dq = C of docs/paper.md §6
     let mut pool = ExprPool::new();
     let m = planar2(&mut pool).unwrap();
     let [m1, m2, l1, _l2, lc1, lc2, g] =

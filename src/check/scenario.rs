@@ -36,7 +36,7 @@ const METHODS: &[&str] = &["rk4", "dopri5"];
 const PAIR_SETS: &[&str] = &["neighbours", "all"];
 const GENERATORS: &[&str] = &["complete", "ring", "path", "star"];
 
-/// Default LMI margin eps (NOTES §4).
+/// Default LMI margin eps (docs/paper.md §4).
 pub const DEFAULT_MARGIN: f64 = 1e-6;
 
 /// Checks a scenario against the models in scope.

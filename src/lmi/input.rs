@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::LmiError;
 
-/// What the solver is asked to optimise (NOTES §4: the paper gives none).
+/// What the solver is asked to optimise (docs/paper.md §4: the paper gives none).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Objective {

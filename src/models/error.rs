@@ -12,7 +12,7 @@ pub enum ModelError {
     #[error("model `{model}` breaks the skew-symmetry property: (A'/2 - B) + (A'/2 - B)' is nonzero at [{i},{j}]")]
     #[diagnostic(
         code(sync::model::skew_symmetry),
-        help("the method needs v'(A'/2 - B)v = 0 (NOTES §1); fix the Coriolis entry, or write `coriolis = auto` to derive it from the inertia")
+        help("the method needs v'(A'/2 - B)v = 0 (docs/paper.md §1); fix the Coriolis entry, or write `coriolis = auto` to derive it from the inertia")
     )]
     SkewSymmetry {
         /// The Coriolis entry (or the `auto`).

@@ -1,10 +1,10 @@
-//! The paper's illustrative example (NOTES §6) built from the hand-written
+//! The paper's illustrative example (docs/paper.md §6) built from the hand-written
 //! [`Planar2`] reference model: three two-link arms, complete graph, true and
 //! identified parameters of Table 1, gamma 0.75, K = 6 I, beta = 40 I,
 //! H1 = H2 = J = 3 I, reference `[40 deg, 20 deg] sin(2 pi t)`, initial angles
 //! `[80, 10]`, `[100, 8]`, `[105, 8]` deg, zero initial velocities, no
 //! disturbance. For tests, benches and cross-checks of compiled models; the
-//! synchronising gain `Ks` is the caller's (NOTES §7: the paper's own gains do
+//! synchronising gain `Ks` is the caller's (docs/paper.md §7: the paper's own gains do
 //! not satisfy (19), syncc computes its own).
 
 use std::sync::Arc;

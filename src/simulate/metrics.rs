@@ -15,7 +15,7 @@ pub struct PairMetrics {
     pub ia: usize,
     /// Index of the second robot.
     pub ib: usize,
-    /// MSE_ab = (1/T) * integral_0^T |e_a - e_b|^2 dt ((rad/s)^2, NOTES §6).
+    /// MSE_ab = (1/T) * integral_0^T |e_a - e_b|^2 dt ((rad/s)^2, docs/paper.md §6).
     pub mse: f64,
     /// max_t |e_a - e_b| (rad/s).
     pub max_sync_error: f64,

@@ -1,5 +1,5 @@
 //! The plant interface the simulator integrates ([`Manipulator`], eq. 1), a
-//! hand-written two-link planar arm ([`Planar2`], NOTES §6) that is the
+//! hand-written two-link planar arm ([`Planar2`], docs/paper.md §6) that is the
 //! **reference implementation for tests and benches only** — production runs
 //! use the compiled models of the symbolic stage through the same trait —
 //! and [`FreePlant`], the unforced plant as an [`OdeSystem`] (for energy
@@ -32,7 +32,7 @@ pub trait Manipulator: Send + Sync {
     );
 }
 
-/// Two-link planar arm of NOTES §6 (eq. 26 with the typo in `C1` fixed):
+/// Two-link planar arm of docs/paper.md §6 (eq. 26 with the typo in `C1` fixed):
 /// rods with inertia about the centre of mass `I_k = m_k l_k^2 / 12`.
 ///
 /// Reference implementation for tests and benches, not the production model
@@ -60,7 +60,7 @@ pub struct Planar2 {
 }
 
 impl Planar2 {
-    /// Arm with rod inertias `I_k = m_k l_k^2 / 12` (NOTES §6).
+    /// Arm with rod inertias `I_k = m_k l_k^2 / 12` (docs/paper.md §6).
     pub fn new(m1: f64, m2: f64, l1: f64, l2: f64, lc1: f64, lc2: f64, g: f64) -> Self {
         Planar2 {
             m1,

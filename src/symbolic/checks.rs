@@ -1,6 +1,6 @@
 //! Model checks with structured results (the front end attaches spans):
 //! symbolic symmetry of the inertia, and the skew-symmetry property
-//! `v'(A'/2 - B)v = 0` (NOTES §1). Each check first tries a symbolic proof
+//! `v'(A'/2 - B)v = 0` (docs/paper.md §1). Each check first tries a symbolic proof
 //! (canonical polynomial expansion, [`ExprPool::poly_equal`]); entries it
 //! cannot prove are tested numerically at many random points with a tight
 //! relative tolerance, and the result says which evidence it rests on.
@@ -296,7 +296,7 @@ pub fn check_symmetric(
 }
 
 /// Does `N = A'/2 - B` satisfy `N + N' = 0` (so that `v'(A'/2 - B)v = 0`
-/// for all `v`; NOTES §1)? `A' = sum_k dA/dq_k dq_k` over `n_q` joints.
+/// for all `v`; docs/paper.md §1)? `A' = sum_k dA/dq_k dq_k` over `n_q` joints.
 pub fn check_skew_symmetry(
     pool: &mut ExprPool,
     a: &SymMatrix,

@@ -217,7 +217,7 @@ impl SymMatrix {
 
 /// `coriolis = auto`: the Christoffel-symbol Coriolis matrix of inertia `a`,
 /// `B_kj = sum_i c_ijk dq_i`, `c_ijk = 1/2 (dA_kj/dq_i + dA_ki/dq_j - dA_ij/dq_k)`.
-/// With this `B`, `A'/2 - B` is skew-symmetric (NOTES §1).
+/// With this `B`, `A'/2 - B` is skew-symmetric (docs/paper.md §1).
 pub fn christoffel_coriolis(
     pool: &mut ExprPool,
     a: &SymMatrix,

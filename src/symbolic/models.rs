@@ -1,6 +1,6 @@
 //! Reference robot models built with this API (for tests, benches and as a
 //! lowering example for the front end): the paper's two-link planar arm
-//! (NOTES §6, closed form) and an `n`-link planar arm with rod links derived
+//! (docs/paper.md §6, closed form) and an `n`-link planar arm with rod links derived
 //! from its Lagrangian (kinetic energy -> inertia, `coriolis = auto`,
 //! potential energy -> gravity).
 
@@ -26,7 +26,7 @@ pub struct RobotModel {
 }
 
 /// The paper's two-link arm (eq. 26 with rod inertias `I_k = m_k l_k^2 / 12`,
-/// NOTES §6). Parameters registered by name: `m1 m2 l1 l2 lc1 lc2 g`.
+/// docs/paper.md §6). Parameters registered by name: `m1 m2 l1 l2 lc1 lc2 g`.
 pub fn planar2(pool: &mut ExprPool) -> Result<RobotModel, SymbolicError> {
     let names = ["m1", "m2", "l1", "l2", "lc1", "lc2", "g"];
     let p: Vec<ExprId> = names.iter().map(|n| pool.param_named(n)).collect();
