@@ -142,7 +142,8 @@ enum Command {
     },
     /// Format files canonically, in place (comments are kept).
     Fmt {
-        /// The `.sync` files to format.
+        /// The `.sync` files to format; a directory stands for every `.sync`
+        /// file under it.
         #[arg(required = true)]
         files: Vec<String>,
         /// Change nothing: print the files that would change, exit 1 if any.
@@ -298,12 +299,71 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                 run::run(prepared, &file, output.as_deref(), quiet, options, &report)
             },
         ),
-        Command::Fmt { files, check } => files
-            .iter()
-            .map(|file| fmt_file(file, check, options))
-            .max()
-            .unwrap_or(0),
+        Command::Fmt { files, check } => {
+            let (files, status) = fmt_targets(&files);
+            files
+                .iter()
+                .map(|file| fmt_file(file, check, options))
+                .fold(status, u8::max)
+        }
     }
+}
+
+/// The files `syncc fmt` formats: each argument that is not a directory, and
+/// every `.sync` file under each argument that is (recursively, in sorted
+/// order; hidden entries are skipped and symbolic links to directories are
+/// not followed). The status is [`EXIT_INPUT`] when a directory could not be
+/// read (the error is printed), 0 otherwise.
+fn fmt_targets(paths: &[String]) -> (Vec<String>, u8) {
+    fn walk(dir: &std::path::Path, files: &mut Vec<String>) -> u8 {
+        let unreadable = |e: &std::io::Error| {
+            let dir = dir.display();
+            eprintln!(
+                "error[sync::cli::unreadable]: cannot read `{dir}`: {}",
+                io_reason(e)
+            );
+            EXIT_INPUT
+        };
+        let mut entries = Vec::new();
+        match std::fs::read_dir(dir) {
+            Ok(listing) => {
+                for entry in listing {
+                    match entry {
+                        Ok(entry) => entries.push(entry),
+                        Err(e) => return unreadable(&e),
+                    }
+                }
+            }
+            Err(e) => return unreadable(&e),
+        }
+        entries.sort_by_key(std::fs::DirEntry::file_name);
+        let mut status = 0;
+        for entry in entries {
+            let path = entry.path();
+            if entry.file_name().to_string_lossy().starts_with('.') {
+                continue;
+            }
+            match entry.file_type() {
+                Ok(kind) if kind.is_dir() => status = status.max(walk(&path, files)),
+                Ok(_) if path.extension().is_some_and(|x| x == "sync") => {
+                    files.push(path.to_string_lossy().into_owned())
+                }
+                Ok(_) => {}
+                Err(e) => status = status.max(unreadable(&e)),
+            }
+        }
+        status
+    }
+    let mut files = Vec::new();
+    let mut status = 0;
+    for path in paths {
+        if std::path::Path::new(path).is_dir() {
+            status = status.max(walk(std::path::Path::new(path), &mut files));
+        } else {
+            files.push(path.clone());
+        }
+    }
+    (files, status)
 }
 
 /// Formats one file (in place, or only reports it with `check`).

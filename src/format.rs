@@ -4,20 +4,35 @@
 //! Style: 2-space indentation; one item, setting or robot value per line;
 //! robot values `name = value  est e  in [lo, hi] unit` with the `=` column
 //! aligned within a robot (settings likewise within a block); minimal
-//! parentheses from the operator table of the parser; numbers and units as
-//! written; lists that do not fit in [`MAX_WIDTH`] columns (or that hold a
-//! comment) one element per line with a trailing comma; blank lines between
-//! top-level items and around multi-line items; a final newline.
+//! parentheses from the operator table of the AST ([`BinaryOp::precedence`]);
+//! numbers and units as written; blank lines between top-level items and
+//! around multi-line items; a final newline.
 //!
-//! Comments are found by scanning the source text (string literals
-//! skipped). Each is emitted before the first line that starts after it;
-//! a comment that followed code on the same source line stays at the end of
-//! that line. A comment inside an expression printed on one line moves to
-//! its own line just before that line, so that no comment is ever lost and
-//! comments keep their order.
+//! Lists follow gofmt's rule: the author chooses the line breaks, the
+//! formatter normalises the spacing within them. A list written on one line
+//! stays on one line while it fits in [`MAX_WIDTH`] columns and holds no
+//! comment; otherwise (or when the author broke a line between its brackets)
+//! it prints broken: `[` ends the line, each of the author's lines of elements
+//! becomes one line (split one element per line where it does not fit or
+//! holds a comment), a trailing comma, `]` on its own line. The rows of a
+//! matrix printed one per line have their columns aligned.
+//!
+//! Comments, blank lines and line breaks come from the trivia the parse
+//! records beside the AST ([`crate::syntax::trivia::Trivia`]); this module
+//! never scans the text for them. Each comment is emitted before the first
+//! line that starts after it; a comment that followed code on the same source
+//! line stays at the end of that line. A comment inside an expression printed
+//! on one line moves to its own line just before that line, so that no
+//! comment is ever lost and comments keep their order.
+//!
+//! The formatter never turns a valid file into an invalid one: its output is
+//! parsed again, and when the canonical spelling would cross a parser limit
+//! ([`crate::syntax::MAX_NESTING`] for `-(-(-x))`, say) a valid spelling is
+//! kept instead (see [`format_source`]).
 
-use crate::span::SourceId;
+use crate::span::{SourceId, Span};
 use crate::syntax::ast::*;
+use crate::syntax::trivia::Trivia;
 use crate::syntax::{self, SyntaxError};
 
 #[cfg(test)]
@@ -26,46 +41,60 @@ mod tests;
 /// Lines longer than this break their lists one element per line.
 pub const MAX_WIDTH: usize = 100;
 
+/// Matrix columns are aligned unless a column's widest cell is longer than
+/// this and [`ALIGN_RATIO`] times its narrowest: the padding would then
+/// push the next column far away. (gofmt's thresholds for aligning.)
+const ALIGN_SMALL: usize = 40;
+
+/// See [`ALIGN_SMALL`].
+const ALIGN_RATIO: f64 = 2.5;
+
 /// Formats one `.sync` file canonically, keeping every comment.
 ///
 /// Returns the syntax error that stops the parse, if any; the output
-/// always ends with a newline (an empty file stays empty).
+/// always ends with a newline (an empty file stays empty). A byte-order mark
+/// at the start of the file is kept; elsewhere it is whitespace, which the
+/// formatter normalises away.
+///
+/// The output always parses. When the canonical spelling would not (it
+/// would nest brackets deeper than [`syntax::MAX_NESTING`], chain more
+/// operators than the parser takes, or outgrow [`syntax::MAX_SOURCE_BYTES`]),
+/// the file is printed again without the parentheses the style adds for
+/// reading (`- -x` for `-(-x)`, `a^-b` for `a^(-b)`), and when that does not
+/// parse either, the text is returned as written.
 pub fn format_source(text: &str) -> Result<String, SyntaxError> {
-    let file = syntax::parse(SourceId(0), text)?;
-    let mut printer = Printer::new(text);
-    printer.file(&file);
-    Ok(printer.finish())
+    let parsed = syntax::parse_with_trivia(SourceId(0), text)?;
+    for style in [Style::Canonical, Style::Compact] {
+        let mut printer = Printer::new(text, &parsed.trivia, style);
+        printer.file(&parsed.file);
+        let formatted = printer.finish();
+        if syntax::parse(SourceId(0), &formatted).is_ok() {
+            return Ok(formatted);
+        }
+    }
+    Ok(text.to_owned())
+}
+
+/// Which parentheses the printer writes beyond those the meaning needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Style {
+    /// `-(-a)` rather than `- -a` (which reads like a graph edge), and
+    /// `a^(-b)` rather than `a^-b`.
+    Canonical,
+    /// Only the parentheses the meaning needs, for expressions whose
+    /// canonical spelling would nest deeper than the parser accepts.
+    Compact,
 }
 
 /// One comment of the source: its byte range and text.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Comment {
+#[derive(Clone, Debug)]
+struct Comment {
     /// Byte offset of `//` or `/*`.
-    pub start: usize,
-    /// Byte offset just past the comment (the newline is not included).
-    pub end: usize,
+    start: usize,
+    /// Byte offset just past the comment (the line break is not included).
+    end: usize,
     /// The comment as written (trailing whitespace of line comments removed).
-    pub text: String,
-}
-
-/// Every comment of `text` in order, skipping string literals.
-pub fn comments(text: &str) -> Vec<Comment> {
-    crate::syntax::trivia::pieces(text)
-        .filter(|(_, piece)| *piece == crate::syntax::trivia::Piece::Comment)
-        .map(|(range, _)| {
-            let body = &text[range.clone()];
-            let text = if body.starts_with("//") {
-                body.trim_end()
-            } else {
-                body
-            };
-            Comment {
-                start: range.start,
-                end: range.end,
-                text: text.to_owned(),
-            }
-        })
-        .collect()
+    text: String,
 }
 
 /// One output line before rendering.
@@ -82,6 +111,8 @@ struct Line {
 
 struct Printer<'s> {
     src: &'s str,
+    trivia: &'s Trivia,
+    style: Style,
     comments: Vec<Comment>,
     next: usize,
     lines: Vec<Line>,
@@ -98,69 +129,6 @@ fn end(span: crate::span::Span) -> usize {
     span.end as usize
 }
 
-/// Operator precedence levels (higher binds tighter), as in the parser's
-/// Pratt table.
-const PREC_ADD: u8 = 1;
-const PREC_MUL: u8 = 2;
-const PREC_NEG: u8 = 3;
-const PREC_POW: u8 = 4;
-const PREC_POSTFIX: u8 = 5;
-const PREC_ATOM: u8 = 6;
-
-fn prec(e: &Expr) -> u8 {
-    match &e.kind {
-        ExprKind::Binary { op, .. } => match op {
-            BinaryOp::Add | BinaryOp::Sub => PREC_ADD,
-            BinaryOp::Mul | BinaryOp::Div => PREC_MUL,
-            BinaryOp::Pow => PREC_POW,
-        },
-        ExprKind::Neg(_) => PREC_NEG,
-        ExprKind::Derivative(_) => PREC_POSTFIX,
-        _ => PREC_ATOM,
-    }
-}
-
-fn op_prec(op: BinaryOp) -> u8 {
-    match op {
-        BinaryOp::Add | BinaryOp::Sub => PREC_ADD,
-        BinaryOp::Mul | BinaryOp::Div => PREC_MUL,
-        BinaryOp::Pow => PREC_POW,
-    }
-}
-
-fn lhs_needs_parens(op: BinaryOp, lhs: &Expr) -> bool {
-    match op {
-        // Right-associative: `(a^b)^c` and `(-a)^b` keep their parentheses,
-        // and so does `(2 m)^2`, which would otherwise read as `2 m^2`.
-        BinaryOp::Pow => prec(lhs) <= PREC_POW || ends_with_unit(lhs),
-        // `(2 m) / s` would otherwise read as the unit `m/s`.
-        BinaryOp::Div => prec(lhs) < op_prec(op) || ends_with_unit(lhs),
-        _ => prec(lhs) < op_prec(op),
-    }
-}
-
-fn rhs_needs_parens(op: BinaryOp, rhs: &Expr) -> bool {
-    match op {
-        BinaryOp::Pow => prec(rhs) < PREC_POW,
-        _ => prec(rhs) <= op_prec(op),
-    }
-}
-
-/// True when `e`, printed, ends with a unit that an operator written after
-/// it could extend.
-fn ends_with_unit(e: &Expr) -> bool {
-    match &e.kind {
-        ExprKind::Number {
-            unit: Some(_),
-            identity: false,
-            ..
-        } => true,
-        ExprKind::Binary { op, rhs, .. } => !rhs_needs_parens(*op, rhs) && ends_with_unit(rhs),
-        ExprKind::Neg(x) => prec(x) > PREC_NEG && ends_with_unit(x),
-        _ => false,
-    }
-}
-
 /// Pads `text` with spaces to `width` characters.
 fn pad(text: &mut String, width: usize) {
     let len = text.chars().count();
@@ -169,30 +137,40 @@ fn pad(text: &mut String, width: usize) {
     }
 }
 
-/// True when `text` holds a blank line (two newlines with only whitespace
-/// between them).
-fn has_blank_line(text: &str) -> bool {
-    let mut newlines = 0;
-    for c in text.chars() {
-        match c {
-            '\n' => {
-                newlines += 1;
-                if newlines >= 2 {
-                    return true;
-                }
-            }
-            ' ' | '\t' | '\r' => {}
-            _ => newlines = 0,
-        }
+/// True for a number literal, possibly negated: the cells a matrix column
+/// right-justifies.
+fn is_numeric(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number { .. } => true,
+        ExprKind::Neg(x) => matches!(x.kind, ExprKind::Number { .. }),
+        _ => false,
     }
-    false
 }
 
 impl<'s> Printer<'s> {
-    fn new(src: &'s str) -> Self {
+    fn new(src: &'s str, trivia: &'s Trivia, style: Style) -> Self {
+        let comments = trivia
+            .comments
+            .iter()
+            .map(|span| {
+                let body = src.get(start(*span)..end(*span)).unwrap_or("");
+                let text = if body.starts_with("//") {
+                    body.trim_end()
+                } else {
+                    body
+                };
+                Comment {
+                    start: start(*span),
+                    end: end(*span),
+                    text: text.to_owned(),
+                }
+            })
+            .collect();
         Printer {
             src,
-            comments: comments(src),
+            trivia,
+            style,
+            comments,
             next: 0,
             lines: Vec::new(),
             indent: 0,
@@ -215,7 +193,7 @@ impl<'s> Printer<'s> {
             }
             let c = c.clone();
             self.next += 1;
-            let blank = has_blank_line(self.slice(self.last_end, c.start));
+            let blank = self.trivia.has_empty_line(self.last_end, c.start);
             self.lines.push(Line {
                 indent: self.indent,
                 text: c.text,
@@ -238,7 +216,7 @@ impl<'s> Printer<'s> {
     /// Starts a line for source text beginning at `pos`.
     fn begin(&mut self, pos: usize) {
         self.comments_before(pos);
-        let blank = has_blank_line(self.slice(self.last_end, pos));
+        let blank = self.trivia.has_empty_line(self.last_end, pos);
         self.cur = Some(Line {
             indent: self.indent,
             blank_before: blank,
@@ -281,12 +259,7 @@ impl<'s> Printer<'s> {
         // Trailing comments.
         let mut p = pos;
         while let Some(c) = self.comments.get(self.next) {
-            let between = self.slice(p, c.start);
-            if c.start >= p
-                && between
-                    .chars()
-                    .all(|ch| matches!(ch, ' ' | '\t' | '\r' | ','))
-            {
+            if c.start >= p && self.only_commas_between(p, c.start) {
                 line.trailing.push(c.text.clone());
                 p = c.end;
                 self.next += 1;
@@ -305,10 +278,26 @@ impl<'s> Printer<'s> {
         self.end(to);
     }
 
+    /// True when `from..to` lies on one source line and holds nothing but
+    /// whitespace and commas.
+    fn only_commas_between(&self, from: usize, to: usize) -> bool {
+        if self.trivia.has_line_break(from, to) {
+            return false;
+        }
+        let mut i = self.trivia.next_token(from);
+        while i < to {
+            if self.src.as_bytes().get(i) != Some(&b',') {
+                return false;
+            }
+            i = self.trivia.next_token(i + 1);
+        }
+        true
+    }
+
     /// The position of the first `want` at or after `from`, skipping
     /// whitespace and comments; `from` if something else comes first.
     fn find(&self, from: usize, want: u8) -> usize {
-        let i = self.skip_trivia(from);
+        let i = self.trivia.next_token(from);
         if self.src.as_bytes().get(i) == Some(&want) {
             i
         } else {
@@ -316,38 +305,11 @@ impl<'s> Printer<'s> {
         }
     }
 
-    /// The position of the first byte at or after `from` that is neither
-    /// whitespace nor inside a comment.
-    fn skip_trivia(&self, from: usize) -> usize {
-        let bytes = self.src.as_bytes();
-        let mut i = from;
-        while i < bytes.len() {
-            match bytes[i] {
-                b' ' | b'\t' | b'\r' | b'\n' => i += 1,
-                b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                    while i < bytes.len() && bytes[i] != b'\n' {
-                        i += 1;
-                    }
-                }
-                b'/' if bytes.get(i + 1) == Some(&b'*') => {
-                    i += 2;
-                    while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/'))
-                    {
-                        i += 1;
-                    }
-                    i += 2;
-                }
-                _ => return i,
-            }
-        }
-        bytes.len()
-    }
-
     /// The position after any `(`, whitespace and comments at `from`.
     fn skip_parens(&self, from: usize) -> usize {
-        let mut i = self.skip_trivia(from);
+        let mut i = self.trivia.next_token(from);
         while self.src.as_bytes().get(i) == Some(&b'(') {
-            i = self.skip_trivia(i + 1);
+            i = self.trivia.next_token(i + 1);
         }
         i
     }
@@ -423,6 +385,9 @@ impl<'s> Printer<'s> {
         self.comments_before(usize::MAX);
         let columns = self.comment_columns();
         let mut out = String::new();
+        if self.src.starts_with('\u{FEFF}') {
+            out.push('\u{FEFF}');
+        }
         let mut prev: Option<&Line> = None;
         for (index, line) in self.lines.iter().enumerate() {
             if let Some(p) = prev {
@@ -494,28 +459,91 @@ impl<'s> Printer<'s> {
             return;
         }
         self.open_block(brace);
+        let keyword_widths = self.definition_widths(&m.items);
         let mut prev: Option<(usize, usize)> = None;
-        for item in &m.items {
+        for (item, keyword_width) in m.items.iter().zip(keyword_widths) {
             let first = self.lines.len();
-            self.model_item(item);
+            self.model_item(item, keyword_width);
             let range = (first, self.lines.len());
-            self.separate(prev, range, false);
+            self.separate(prev, range);
             prev = Some(range);
         }
         self.close_block(end(m.span).saturating_sub(1));
     }
 
     /// Forces a blank line between two consecutive children when either
-    /// opens a block or a broken list (or `always`).
-    fn separate(&mut self, prev: Option<(usize, usize)>, this: (usize, usize), always: bool) {
+    /// opens a block or a broken list.
+    fn separate(&mut self, prev: Option<(usize, usize)>, this: (usize, usize)) {
         if let Some((a, b)) = prev {
-            if always || self.opens_block(a, b) || self.opens_block(this.0, this.1) {
+            if self.opens_block(a, b) || self.opens_block(this.0, this.1) {
                 self.blank_at(this.0);
             }
         }
     }
 
-    fn model_item(&mut self, item: &ModelItem) {
+    /// For each model item, the width its keyword is padded to: consecutive
+    /// definitions (`inertia`, `coriolis`, `gravity`, `potential`) printed on
+    /// one line, with no blank line between them, align their `=`; every other
+    /// item gets 0.
+    fn definition_widths(&self, items: &[ModelItem]) -> Vec<usize> {
+        // Whether a definition prints on one line even padded to the longest
+        // keyword, `potential`.
+        let longest = DefinitionKind::ALL
+            .iter()
+            .map(|k| k.keyword().len())
+            .max()
+            .unwrap_or(0);
+        let aligned: Vec<Option<(usize, Span)>> = items
+            .iter()
+            .map(|item| match item {
+                ModelItem::Definition {
+                    kind, value, span, ..
+                } => {
+                    let one_line = match value {
+                        DefinitionValue::Auto(_) => true,
+                        DefinitionValue::Expr(e) => self.definition_on_one_line(e, longest),
+                    };
+                    one_line.then_some((kind.keyword().len(), *span))
+                }
+                _ => None,
+            })
+            .collect();
+        let mut widths = vec![0; items.len()];
+        let mut first = 0;
+        while first < items.len() {
+            let mut last = first + 1;
+            if aligned[first].is_some() {
+                while let (Some(Some((_, prev))), Some(Some((_, next)))) =
+                    (aligned.get(last - 1), aligned.get(last))
+                {
+                    if self.trivia.has_empty_line(end(*prev), start(*next)) {
+                        break;
+                    }
+                    last += 1;
+                }
+                let width = aligned[first..last]
+                    .iter()
+                    .flatten()
+                    .map(|(keyword, _)| *keyword)
+                    .max()
+                    .unwrap_or(0);
+                widths[first..last].fill(width);
+            }
+            first = last;
+        }
+        widths
+    }
+
+    /// True when a definition of value `e` prints on one line with its
+    /// keyword padded to `width`.
+    fn definition_on_one_line(&self, e: &Expr, width: usize) -> bool {
+        !self.must_break(e)
+            && !self.author_broke_sum(e)
+            && 2 * self.indent + width + 3 + self.expr(e).chars().count() <= MAX_WIDTH
+    }
+
+    /// One model item; a definition pads its keyword to `keyword_width`.
+    fn model_item(&mut self, item: &ModelItem, keyword_width: usize) {
         match item {
             ModelItem::Joints { names, span } => {
                 let names: Vec<&str> = names.iter().map(|n| n.name.as_str()).collect();
@@ -548,7 +576,7 @@ impl<'s> Printer<'s> {
                 kind, value, span, ..
             } => {
                 self.begin(start(*span));
-                self.push(&format!("{} = ", kind.keyword()));
+                self.push(&format!("{:<keyword_width$} = ", kind.keyword()));
                 match value {
                     DefinitionValue::Auto(_) => self.push("auto"),
                     DefinitionValue::Expr(e) => self.tail(e, ""),
@@ -569,15 +597,13 @@ impl<'s> Printer<'s> {
             return;
         }
         self.open_block(brace);
-        let mut prev: Option<((usize, usize), bool)> = None;
+        let mut prev: Option<(usize, usize)> = None;
         for item in &s.items {
             let first = self.lines.len();
-            let robot = matches!(item, ScenarioItem::Robot(_) | ScenarioItem::Fleet(_));
             self.scenario_item(item);
             let range = (first, self.lines.len());
-            let always = robot || prev.is_some_and(|(_, r)| r);
-            self.separate(prev.map(|(r, _)| r), range, always);
-            prev = Some((range, robot));
+            self.separate(prev, range);
+            prev = Some(range);
         }
         self.close_block(end(s.span).saturating_sub(1));
     }
@@ -623,6 +649,11 @@ impl<'s> Printer<'s> {
             self.end(span_end);
             return;
         }
+        if let Some(text) = self.one_line_block(brace, close, || self.robot_item_texts(items)) {
+            self.push(&text);
+            self.end(span_end);
+            return;
+        }
         self.open_block(brace);
         let width = items
             .iter()
@@ -663,7 +694,7 @@ impl<'s> Printer<'s> {
                 RobotItem::Controller(b) => self.settings_block("controller", b),
             }
             let range = (first, self.lines.len());
-            self.separate(prev, range, false);
+            self.separate(prev, range);
             prev = Some(range);
         }
         self.close_block(close);
@@ -754,10 +785,11 @@ impl<'s> Printer<'s> {
         }
     }
 
+    /// `graph item` for a single item, braces otherwise.
     fn graph(&mut self, g: &GraphDecl) {
         self.begin(start(g.span));
         self.push("graph");
-        if let [item @ GraphItem::Generator { .. }] = g.items.as_slice() {
+        if let [item] = g.items.as_slice() {
             let (text, _, to) = Self::graph_item_text(item);
             self.push(" ");
             self.push(&text);
@@ -768,6 +800,12 @@ impl<'s> Printer<'s> {
         let close = end(g.span).saturating_sub(1);
         if g.items.is_empty() && !self.has_comment_in(brace, close) {
             self.push(" {}");
+            self.end(end(g.span));
+            return;
+        }
+        let texts = || g.items.iter().map(|i| Self::graph_item_text(i).0).collect();
+        if let Some(text) = self.one_line_block(brace, close, texts) {
+            self.push(&text);
             self.end(end(g.span));
             return;
         }
@@ -789,6 +827,11 @@ impl<'s> Printer<'s> {
             self.end(end(b.span));
             return;
         }
+        if let Some(text) = self.one_line_block(brace, close, || self.setting_texts(b)) {
+            self.push(&text);
+            self.end(end(b.span));
+            return;
+        }
         self.open_block(brace);
         let width = b
             .settings
@@ -805,49 +848,131 @@ impl<'s> Printer<'s> {
         self.close_block(close);
     }
 
+    /// ` { item  item }` for a block whose braces `brace` and `close` the
+    /// author wrote on one line, with no comment between them, when it fits
+    /// at the end of the open line; `items` prints its items flat.
+    fn one_line_block(
+        &self,
+        brace: usize,
+        close: usize,
+        items: impl FnOnce() -> Vec<String>,
+    ) -> Option<String> {
+        if self.trivia.has_line_break(brace, close) || self.has_comment_in(brace, close) {
+            return None;
+        }
+        let text = format!(" {{ {} }}", items().join("  "));
+        (self.width() + text.chars().count() <= MAX_WIDTH).then_some(text)
+    }
+
+    /// The settings of a block, each flat: `key = value`.
+    fn setting_texts(&self, b: &SettingsBlock) -> Vec<String> {
+        b.settings
+            .iter()
+            .map(|s| format!("{} = {}", s.key.name, self.expr(&s.value)))
+            .collect()
+    }
+
+    /// The items of a robot, each flat: `m = 1 kg  est 1.1 kg  ± 10%`,
+    /// `limit q in [-1, 1]`, `controller { K = 6 I }`.
+    fn robot_item_texts(&self, items: &[RobotItem]) -> Vec<String> {
+        items
+            .iter()
+            .map(|item| match item {
+                RobotItem::Value(v) => {
+                    let mut text = format!("{} = ", v.name.name);
+                    match self.value_columns(v) {
+                        None => text.push_str(&self.expr(&v.value)),
+                        Some((value, estimate, interval)) => {
+                            let columns = [value, estimate, interval];
+                            let written: Vec<&str> = columns
+                                .iter()
+                                .map(String::as_str)
+                                .filter(|c| !c.is_empty())
+                                .collect();
+                            text.push_str(&written.join("  "));
+                        }
+                    }
+                    text
+                }
+                RobotItem::Limit(l) => {
+                    format!("limit {} in {}", l.joint.name, self.bounds(&l.bounds))
+                }
+                RobotItem::Controller(b) => {
+                    if b.settings.is_empty() {
+                        "controller {}".to_owned()
+                    } else {
+                        format!("controller {{ {} }}", self.setting_texts(b).join("  "))
+                    }
+                }
+            })
+            .collect()
+    }
+
     // ------------------------------------------------------ expressions --
 
     /// Prints `e` then `suffix` at the end of the open line, breaking a list
-    /// one element per line when it does not fit or holds a comment.
+    /// as the author broke it, or when it does not fit or holds a comment.
     fn tail(&mut self, e: &Expr, suffix: &str) {
         let flat = self.expr(e);
         let fits = self.width() + flat.chars().count() + suffix.chars().count() <= MAX_WIDTH;
         let ExprKind::List(elements) = &e.kind else {
-            if fits || !(self.sum_chain(e, suffix) || self.scaled_sum(e, suffix)) {
+            let broken = !fits || self.author_broke_sum(e);
+            if !broken || !(self.sum_chain(e, suffix) || self.scaled_sum(e, suffix)) {
                 self.push(&flat);
                 self.push(suffix);
             }
             return;
         };
-        let Some(last) = elements.last() else {
-            self.push(&flat);
-            self.push(suffix);
-            return;
-        };
-        // The brackets themselves, inside any parentheses around the list.
-        let open = self.find(self.skip_parens(start(e.span)), b'[');
-        let mut close = self.skip_trivia(end(last.span));
-        if self.src.as_bytes().get(close) == Some(&b',') {
-            close = self.skip_trivia(close + 1);
-        }
-        if fits && !self.has_comment_in(open, close + 1) {
+        if elements.is_empty() || (fits && !self.must_break(e)) {
             self.push(&flat);
             self.push(suffix);
             return;
         }
+        let (open, close) = self.brackets(e, elements);
         self.push("[");
         if let Some(line) = &mut self.cur {
             line.opens = true;
         }
         self.end(open + 1);
         self.indent += 1;
-        for element in elements {
-            self.begin(start(element.span));
-            if let Some(line) = &mut self.cur {
-                line.blank_before = false;
+        // The author's lines of elements, each on one line where it can be;
+        // without a break of the author's at this level, one element per line.
+        let lines: Vec<(&[Expr], Option<String>)> = if self.author_broke(open, elements, close) {
+            self.author_lines(elements)
+                .into_iter()
+                .map(|group| {
+                    let members = &elements[group];
+                    (members, self.group_line(members))
+                })
+                .collect()
+        } else {
+            elements.chunks(1).map(|member| (member, None)).collect()
+        };
+        let one_per_line = lines.iter().all(|(_, text)| text.is_none());
+        match self.aligned_rows(elements).filter(|_| one_per_line) {
+            Some(rows) => {
+                for (row, text) in elements.iter().zip(rows) {
+                    self.element_line(row, |printer| printer.push(&format!("{text},")), row);
+                }
             }
-            self.tail(element, ",");
-            self.end(end(element.span));
+            None => {
+                for (members, text) in lines {
+                    match (text, members.first(), members.last()) {
+                        (Some(text), Some(first), Some(last)) => {
+                            self.element_line(first, |printer| printer.push(&text), last)
+                        }
+                        _ => {
+                            for element in members {
+                                self.element_line(
+                                    element,
+                                    |printer| printer.tail(element, ","),
+                                    element,
+                                );
+                            }
+                        }
+                    }
+                }
+            }
         }
         self.indent = self.indent.saturating_sub(1);
         self.comments_before(close);
@@ -860,25 +985,215 @@ impl<'s> Printer<'s> {
         self.push(suffix);
     }
 
-    /// Prints a too-long sum `t0 + t1 - t2 ...` over several lines, breaking
-    /// before an operator when the next term would pass [`MAX_WIDTH`];
-    /// continuation lines are indented two levels. False (nothing printed)
-    /// when `e` is not a sum.
-    fn sum_chain(&mut self, e: &Expr, suffix: &str) -> bool {
+    /// One line of a broken list, from `first`'s start to `last`'s end,
+    /// its text printed by `print`.
+    fn element_line(&mut self, first: &Expr, print: impl FnOnce(&mut Self), last: &Expr) {
+        self.begin(start(first.span));
+        if let Some(line) = &mut self.cur {
+            line.blank_before = false;
+        }
+        print(self);
+        self.end(end(last.span));
+    }
+
+    /// The source positions of the `[` and `]` of the list `e` (inside any
+    /// parentheses around it).
+    fn brackets(&self, e: &Expr, elements: &[Expr]) -> (usize, usize) {
+        let open = self.find(self.skip_parens(start(e.span)), b'[');
+        let last_end = elements.last().map_or(open + 1, |last| end(last.span));
+        let mut close = self.trivia.next_token(last_end);
+        if self.src.as_bytes().get(close) == Some(&b',') {
+            close = self.trivia.next_token(close + 1);
+        }
+        (open, close)
+    }
+
+    /// True when the list `e` must print broken whatever its width: the
+    /// author broke a line between its brackets, it holds a comment, or a
+    /// list element of it must break.
+    fn must_break(&self, e: &Expr) -> bool {
+        let ExprKind::List(elements) = &e.kind else {
+            return false;
+        };
+        if elements.is_empty() {
+            return false;
+        }
+        let (open, close) = self.brackets(e, elements);
+        self.author_broke(open, elements, close)
+            || self.has_comment_in(open, close + 1)
+            || elements.iter().any(|element| self.must_break(element))
+    }
+
+    /// True when the author broke a line between the brackets `open` and
+    /// `close` of a list, outside its elements.
+    fn author_broke(&self, open: usize, elements: &[Expr], close: usize) -> bool {
+        let mut prev = open + 1;
+        for element in elements {
+            if self.trivia.has_line_break(prev, start(element.span)) {
+                return true;
+            }
+            prev = end(element.span);
+        }
+        self.trivia.has_line_break(prev, close)
+    }
+
+    /// The elements of a broken list grouped as the author wrote them on
+    /// lines: a new group starts at each element with a line break before it.
+    fn author_lines(&self, elements: &[Expr]) -> Vec<std::ops::Range<usize>> {
+        let mut groups = Vec::new();
+        let mut first = 0;
+        for k in 1..elements.len() {
+            if self
+                .trivia
+                .has_line_break(end(elements[k - 1].span), start(elements[k].span))
+            {
+                groups.push(first..k);
+                first = k;
+            }
+        }
+        groups.push(first..elements.len());
+        groups
+    }
+
+    /// The text of a group of several elements on one line (with its
+    /// trailing comma), or `None` when they must go one per line: it does
+    /// not fit, holds a comment, or an element must break.
+    fn group_line(&self, members: &[Expr]) -> Option<String> {
+        let (first, last) = (members.first()?, members.last()?);
+        if members.len() < 2
+            || self.has_comment_in(start(first.span), end(last.span))
+            || members.iter().any(|m| self.must_break(m))
+        {
+            return None;
+        }
+        let texts: Vec<String> = members.iter().map(|m| self.expr(m)).collect();
+        let text = format!("{},", texts.join(", "));
+        (2 * self.indent + text.chars().count() <= MAX_WIDTH).then_some(text)
+    }
+
+    /// The rows of a matrix printed one row per line, with their columns
+    /// aligned (numbers right-justified, other cells left-justified); `None`
+    /// unless every row prints flat, some row has two cells, no column's
+    /// cells differ too much in width (see [`ALIGN_SMALL`]), and the aligned
+    /// rows fit.
+    fn aligned_rows(&self, rows: &[Expr]) -> Option<Vec<String>> {
+        if rows.len() < 2 {
+            return None;
+        }
+        let mut cells: Vec<Vec<(&Expr, String)>> = Vec::new();
+        for row in rows {
+            let ExprKind::List(row_cells) = &row.kind else {
+                return None;
+            };
+            if row_cells.is_empty() || self.must_break(row) {
+                return None;
+            }
+            cells.push(row_cells.iter().map(|c| (c, self.expr(c))).collect());
+        }
+        let columns = cells.iter().map(Vec::len).max().unwrap_or(0);
+        if columns < 2 {
+            return None;
+        }
+        let numeric: Vec<bool> = (0..columns)
+            .map(|j| {
+                cells
+                    .iter()
+                    .filter_map(|r| r.get(j))
+                    .all(|(c, _)| is_numeric(c))
+            })
+            .collect();
+        let mut widths = Vec::new();
+        for (j, &numeric) in numeric.iter().enumerate() {
+            let padded: Vec<usize> = cells
+                .iter()
+                .filter(|r| numeric || j + 1 < r.len())
+                .filter_map(|r| r.get(j))
+                .map(|(_, text)| text.chars().count())
+                .collect();
+            let widest = padded.iter().copied().max().unwrap_or(0);
+            let narrowest = padded.iter().copied().min().unwrap_or(0);
+            if widest > ALIGN_SMALL && widest as f64 > ALIGN_RATIO * narrowest as f64 {
+                return None;
+            }
+            widths.push(widest);
+        }
+        let mut texts = Vec::new();
+        for row in &cells {
+            let mut text = String::from("[");
+            for (j, (_, cell)) in row.iter().enumerate() {
+                let last = j + 1 == row.len();
+                if numeric[j] {
+                    let mut padded = String::new();
+                    pad(&mut padded, widths[j].saturating_sub(cell.chars().count()));
+                    text.push_str(&padded);
+                    text.push_str(cell);
+                    if !last {
+                        text.push_str(", ");
+                    }
+                } else if last {
+                    text.push_str(cell);
+                } else {
+                    let mut padded = format!("{cell},");
+                    pad(&mut padded, widths[j] + 2);
+                    text.push_str(&padded);
+                }
+            }
+            text.push(']');
+            if 2 * self.indent + text.chars().count() + 1 > MAX_WIDTH {
+                return None;
+            }
+            texts.push(text);
+        }
+        Some(texts)
+    }
+
+    /// The terms of the sum `t0 + t1 - t2 ...`, each with the operator
+    /// before it; empty when `e` is not a sum.
+    fn sum_terms(e: &Expr) -> Vec<(Option<BinaryOp>, &Expr)> {
         let mut terms: Vec<(Option<BinaryOp>, &Expr)> = Vec::new();
         let mut cur = e;
         while let ExprKind::Binary { op, lhs, rhs } = &cur.kind {
-            if !matches!(op, BinaryOp::Add | BinaryOp::Sub) {
+            if op.precedence() != Precedence::Sum {
                 break;
             }
             terms.push((Some(*op), rhs));
             cur = lhs;
         }
         if terms.is_empty() {
-            return false;
+            return terms;
         }
         terms.push((None, cur));
         terms.reverse();
+        terms
+    }
+
+    /// True when the author broke a line between two terms of the sum `e`
+    /// (or of the sum in `factor * (sum)`): [`Printer::sum_chain`] breaks
+    /// there too.
+    fn author_broke_sum(&self, e: &Expr) -> bool {
+        let sum = match &e.kind {
+            ExprKind::Binary {
+                op: BinaryOp::Mul | BinaryOp::Div,
+                rhs,
+                ..
+            } => rhs,
+            _ => e,
+        };
+        Self::sum_terms(sum).windows(2).any(|pair| {
+            self.trivia
+                .has_line_break(end(pair[0].1.span), start(pair[1].1.span))
+        })
+    }
+
+    /// Prints a sum `t0 + t1 - t2 ...` over several lines, breaking before an
+    /// operator where the author broke the line and where the next term would
+    /// pass [`MAX_WIDTH`]; continuation lines are indented two levels. False
+    /// (nothing printed) when `e` is not a sum.
+    fn sum_chain(&mut self, e: &Expr, suffix: &str) -> bool {
+        let terms = Self::sum_terms(e);
+        if terms.is_empty() {
+            return false;
+        }
         let base = self.indent;
         let mut prev_end = 0usize;
         for (k, (op, term)) in terms.iter().enumerate() {
@@ -886,7 +1201,7 @@ impl<'s> Printer<'s> {
             // a sum (`a - (b - c)`).
             let mut text = self.expr(term);
             if let Some(op) = op {
-                if rhs_needs_parens(*op, term) {
+                if self.rhs_needs_parens(*op, term) {
                     text = format!("({text})");
                 }
                 text = format!("{} {text}", op.symbol());
@@ -894,7 +1209,8 @@ impl<'s> Printer<'s> {
             let last = k + 1 == terms.len();
             let extra = if last { suffix.chars().count() } else { 0 };
             let width = self.width() + 1 + text.chars().count() + extra;
-            if k > 0 && width > MAX_WIDTH && self.width() > 2 * (base + 2) {
+            let author_break = self.trivia.has_line_break(prev_end, start(term.span));
+            if k > 0 && (author_break || width > MAX_WIDTH) && self.width() > 2 * (base + 2) {
                 self.end(prev_end);
                 self.indent = base + 2;
                 self.begin(start(term.span));
@@ -912,7 +1228,7 @@ impl<'s> Printer<'s> {
         true
     }
 
-    /// Prints a too-long `a * (t0 + t1 ...)` (or `/`) with the parenthesised
+    /// Prints `a * (t0 + t1 ...)` (or `/`) with the parenthesised
     /// sum broken as in [`Printer::sum_chain`]. False (nothing printed) when
     /// `e` is not of that shape.
     fn scaled_sum(&mut self, e: &Expr, suffix: &str) -> bool {
@@ -930,11 +1246,53 @@ impl<'s> Printer<'s> {
             return false;
         }
         let mut l = self.expr(lhs);
-        if lhs_needs_parens(*op, lhs) {
+        if self.lhs_needs_parens(*op, lhs) {
             l = format!("({l})");
         }
         self.push(&format!("{l} {} (", op.symbol()));
         self.sum_chain(rhs, &format!("){suffix}"))
+    }
+
+    /// True when the left operand of `op` needs parentheses.
+    fn lhs_needs_parens(&self, op: BinaryOp, lhs: &Expr) -> bool {
+        let (outer, inner) = (op.precedence(), lhs.precedence());
+        match op {
+            // Right-associative: `(a^b)^c` and `(-a)^b` keep their parentheses,
+            // and so does `(2 m)^2`, which would otherwise read as `2 m^2`.
+            BinaryOp::Pow => inner <= outer || self.ends_with_unit(lhs),
+            // `(2 m) / s` would otherwise read as the unit `m/s`.
+            BinaryOp::Div => inner < outer || self.ends_with_unit(lhs),
+            _ => inner < outer,
+        }
+    }
+
+    /// True when the right operand of `op` needs parentheses; in the
+    /// canonical style `a^(-b)` keeps them for reading.
+    fn rhs_needs_parens(&self, op: BinaryOp, rhs: &Expr) -> bool {
+        let (outer, inner) = (op.precedence(), rhs.precedence());
+        if op.is_right_associative() {
+            let stylistic = matches!(rhs.kind, ExprKind::Neg(_)) && self.style == Style::Canonical;
+            inner < outer && (stylistic || inner < Precedence::Negation)
+        } else {
+            inner <= outer
+        }
+    }
+
+    /// True when `e`, printed, ends with a unit that an operator written after
+    /// it could extend.
+    fn ends_with_unit(&self, e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Number {
+                unit: Some(_),
+                identity: false,
+                ..
+            } => true,
+            ExprKind::Binary { op, rhs, .. } => {
+                !self.rhs_needs_parens(*op, rhs) && self.ends_with_unit(rhs)
+            }
+            ExprKind::Neg(x) => x.precedence() > Precedence::Negation && self.ends_with_unit(x),
+            _ => false,
+        }
     }
 
     /// `e` on one line with minimal parentheses.
@@ -958,7 +1316,7 @@ impl<'s> Printer<'s> {
             ExprKind::Name(name) => name.clone(),
             ExprKind::Derivative(x) => {
                 let inner = self.expr(x);
-                if prec(x) < PREC_POSTFIX {
+                if x.precedence() < Precedence::Derivative {
                     format!("({inner})'")
                 } else {
                     format!("{inner}'")
@@ -966,20 +1324,26 @@ impl<'s> Printer<'s> {
             }
             ExprKind::Neg(x) => {
                 let inner = self.expr(x);
-                // `-(-a)` rather than `--a`, which reads like a graph edge.
-                if prec(x) <= PREC_NEG {
+                // `-(-a)` rather than `- -a`, which reads like a graph edge;
+                // `- -a` (never `--a`) where the parentheses would nest too deep.
+                let double = matches!(x.kind, ExprKind::Neg(_));
+                if x.precedence() < Precedence::Negation
+                    || (double && self.style == Style::Canonical)
+                {
                     format!("-({inner})")
+                } else if double {
+                    format!("- {inner}")
                 } else {
                     format!("-{inner}")
                 }
             }
             ExprKind::Binary { op, lhs, rhs } => {
                 let mut l = self.expr(lhs);
-                if lhs_needs_parens(*op, lhs) {
+                if self.lhs_needs_parens(*op, lhs) {
                     l = format!("({l})");
                 }
                 let mut r = self.expr(rhs);
-                if rhs_needs_parens(*op, rhs) {
+                if self.rhs_needs_parens(*op, rhs) {
                     r = format!("({r})");
                 }
                 match op {
@@ -1039,7 +1403,7 @@ impl<'s> Printer<'s> {
         let mut prev_end: Option<usize> = None;
         for f in &u.factors {
             if let Some(p) = prev_end {
-                if self.skip_trivia(p) < start(f.span) {
+                if self.trivia.next_token(p) < start(f.span) {
                     text.push('/');
                 } else {
                     text.push(' ');

@@ -2,15 +2,18 @@
 //!
 //! The grammar lives in `grammar/sync.pest`. [`parse`] guards the parser
 //! against inputs that would exhaust the stack or take unbounded time (size,
-//! bracket nesting, pest's call limit), runs pest, and hands the pairs to
-//! `lower`, the one module that walks pest pairs.
+//! bracket nesting, pest's call limit), scans the file's trivia
+//! ([`trivia::Trivia`]: comments, line breaks, blank lines), runs pest, and
+//! hands the pairs to `lower`, the one module that walks pest pairs.
+//! [`parse_with_trivia`] returns the trivia beside the AST, for the formatter
+//! (and editors), as Gleam's parser returns its `ModuleExtra`.
 
 pub mod ast;
 mod error;
 mod lower;
 #[cfg(test)]
 mod tests;
-pub(crate) mod trivia;
+pub mod trivia;
 
 pub use error::SyntaxError;
 
@@ -32,8 +35,23 @@ pub const MAX_NESTING: usize = 64;
 /// take unbounded time.
 const PEST_CALL_LIMIT: usize = 50_000_000;
 
+/// A parsed file: its AST and the trivia recorded beside it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parsed {
+    /// The syntax tree.
+    pub file: ast::File,
+    /// The comments, line breaks and blank lines of the text.
+    pub trivia: trivia::Trivia,
+}
+
 /// Parses one file into its AST, or returns the syntax error that stopped it.
 pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
+    parse_with_trivia(source, text).map(|parsed| parsed.file)
+}
+
+/// Parses one file into its AST and its trivia, or returns the syntax error
+/// that stopped it.
+pub fn parse_with_trivia(source: SourceId, text: &str) -> Result<Parsed, SyntaxError> {
     if text.len() > MAX_SOURCE_BYTES {
         return Err(SyntaxError::TooLarge {
             span: Span::file_start(source),
@@ -42,6 +60,7 @@ pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
         });
     }
     check_nesting(source, text)?;
+    let trivia = trivia::Trivia::scan(source, text);
     pest::set_call_limit(std::num::NonZeroUsize::new(PEST_CALL_LIMIT));
     let pairs = match SyncParser::parse(Rule::file, text) {
         Ok(pairs) => pairs,
@@ -61,7 +80,8 @@ pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
             });
         }
     };
-    lower::file(source, pairs)
+    let file = lower::file(source, pairs, &trivia)?;
+    Ok(Parsed { file, trivia })
 }
 
 /// Rejects bracket nesting deeper than [`MAX_NESTING`] before pest sees it,

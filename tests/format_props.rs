@@ -4,7 +4,7 @@
 //! `sync` block of docs/language.md, and on generated scenarios.
 
 use proptest::prelude::*;
-use syncc::format::{comments, format_source};
+use syncc::format::format_source;
 use syncc::span::SourceId;
 
 /// The AST of `text` as JSON with every span removed.
@@ -38,8 +38,22 @@ fn erase(value: &mut serde_json::Value) {
     }
 }
 
+/// The comments of `text` as the parse records them, trailing whitespace of
+/// line comments removed.
 fn comment_texts(text: &str) -> Vec<String> {
-    comments(text).into_iter().map(|c| c.text).collect()
+    let trivia = syncc::syntax::trivia::Trivia::scan(SourceId(0), text);
+    trivia
+        .comments
+        .iter()
+        .map(|c| {
+            let body = text.get(c.start as usize..c.end as usize).unwrap_or("");
+            if body.starts_with("//") {
+                body.trim_end().to_owned()
+            } else {
+                body.to_owned()
+            }
+        })
+        .collect()
 }
 
 /// Asserts the three properties on `text`, which must parse.

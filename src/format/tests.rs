@@ -94,13 +94,6 @@ fn trailing_comments_stay_on_their_line() {
 }
 
 #[test]
-fn comments_scan_skips_strings() {
-    let found = comments("use \"./a//b.sync\" // real\n/* x */");
-    let texts: Vec<&str> = found.iter().map(|c| c.text.as_str()).collect();
-    assert_eq!(texts, ["// real", "/* x */"]);
-}
-
-#[test]
 fn long_lists_break_one_element_per_line() {
     let row = (0..30)
         .map(|i| format!("a{i}"))
@@ -171,9 +164,14 @@ fn crlf_input_formats_to_lf() {
 
 #[test]
 fn plus_minus_keeps_its_spelling() {
-    let out = fmt("scenario s { robot a: P { m = 1 kg ± 10%  l = 2 m +- 0.1 m } }");
+    let out = fmt("scenario s { robot a: P {\n m = 1 kg ± 10%  l = 2 m +- 0.1 m } }");
     assert!(out.contains("m = 1 kg  ± 10%\n"), "{out}");
     assert!(out.contains("l = 2 m   +- 0.1 m\n"), "{out}");
+    let out = fmt("scenario s { robot a: P { m = 1 kg ± 10%  l = 2 m +- 0.1 m } }");
+    assert!(
+        out.contains("{ m = 1 kg  ± 10%  l = 2 m  +- 0.1 m }\n"),
+        "{out}"
+    );
 }
 
 #[test]

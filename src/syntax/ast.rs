@@ -138,6 +138,14 @@ pub enum DefinitionKind {
 }
 
 impl DefinitionKind {
+    /// Every kind of definition.
+    pub const ALL: [DefinitionKind; 4] = [
+        DefinitionKind::Inertia,
+        DefinitionKind::Coriolis,
+        DefinitionKind::Gravity,
+        DefinitionKind::Potential,
+    ];
+
     /// The keyword as written.
     pub fn keyword(self) -> &'static str {
         match self {
@@ -445,6 +453,32 @@ pub enum BinaryOp {
 }
 
 impl BinaryOp {
+    /// Every binary operator.
+    pub const ALL: [BinaryOp; 5] = [
+        BinaryOp::Add,
+        BinaryOp::Sub,
+        BinaryOp::Mul,
+        BinaryOp::Div,
+        BinaryOp::Pow,
+    ];
+
+    /// How tightly the operator binds: the one operator table, from which
+    /// the parser builds its Pratt parser and the formatter decides its
+    /// parentheses.
+    pub fn precedence(self) -> Precedence {
+        match self {
+            BinaryOp::Add | BinaryOp::Sub => Precedence::Sum,
+            BinaryOp::Mul | BinaryOp::Div => Precedence::Product,
+            BinaryOp::Pow => Precedence::Power,
+        }
+    }
+
+    /// True for `^`, which groups from the right (`a^b^c` is `a^(b^c)`); the
+    /// other operators group from the left (`a - b - c` is `(a - b) - c`).
+    pub fn is_right_associative(self) -> bool {
+        matches!(self, BinaryOp::Pow)
+    }
+
     /// The operator as written.
     pub fn symbol(self) -> &'static str {
         match self {
@@ -453,6 +487,53 @@ impl BinaryOp {
             BinaryOp::Mul => "*",
             BinaryOp::Div => "/",
             BinaryOp::Pow => "^",
+        }
+    }
+}
+
+/// Binding strength of the expression operators, loosest first (see
+/// [`BinaryOp::precedence`]): `+ -` < `* /` < unary `-` < `^` < postfix `'`.
+/// Unary minus binds looser than `^`, so `-x^2` is `-(x^2)`, and tighter
+/// than `*`, so `-a * b` is `(-a) * b`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Precedence {
+    /// `a + b`, `a - b`.
+    Sum,
+    /// `a * b`, `a / b`.
+    Product,
+    /// Unary `-a`.
+    Negation,
+    /// `a ^ b`.
+    Power,
+    /// Postfix `a'`.
+    Derivative,
+    /// An operand that is not an operator application: a number, a name, a
+    /// call, a list (a parenthesised expression takes its inner precedence).
+    Atom,
+}
+
+impl Precedence {
+    /// The operator levels, loosest first.
+    pub const OPERATORS: [Precedence; 5] = [
+        Precedence::Sum,
+        Precedence::Product,
+        Precedence::Negation,
+        Precedence::Power,
+        Precedence::Derivative,
+    ];
+}
+
+impl Expr {
+    /// How tightly the outermost operator of this expression binds.
+    pub fn precedence(&self) -> Precedence {
+        match &self.kind {
+            ExprKind::Binary { op, .. } => op.precedence(),
+            ExprKind::Neg(_) => Precedence::Negation,
+            ExprKind::Derivative(_) => Precedence::Derivative,
+            ExprKind::Number { .. }
+            | ExprKind::Name(_)
+            | ExprKind::Call { .. }
+            | ExprKind::List(_) => Precedence::Atom,
         }
     }
 }

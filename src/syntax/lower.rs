@@ -3,6 +3,7 @@
 //! [`SyntaxError::Internal`], which says syncc has a bug, instead of a panic.
 
 use super::ast::*;
+use super::trivia::Trivia;
 use super::{Rule, SyntaxError, MAX_NESTING};
 use crate::span::{SourceId, Span};
 use pest::iterators::{Pair, Pairs};
@@ -14,9 +15,9 @@ type Result<T> = std::result::Result<T, SyntaxError>;
 /// Deepest expression tree accepted; keeps every recursive walk bounded.
 const MAX_EXPR_DEPTH: usize = 8 * MAX_NESTING;
 
-/// Lowers the pairs of a whole file.
-pub(super) fn file(source: SourceId, mut pairs: Pairs<'_, Rule>) -> Result<File> {
-    let lower = Lower { source };
+/// Lowers the pairs of a whole file, whose trivia the parse has scanned.
+pub(super) fn file(source: SourceId, mut pairs: Pairs<'_, Rule>, trivia: &Trivia) -> Result<File> {
+    let lower = Lower { source, trivia };
     let top = pairs
         .next()
         .ok_or_else(|| lower.internal_at(0, "empty parse"))?;
@@ -70,20 +71,18 @@ impl<'i> Children<'i> {
     }
 }
 
-struct Lower {
+struct Lower<'t> {
     source: SourceId,
+    trivia: &'t Trivia,
 }
 
-impl Lower {
+impl Lower<'_> {
     /// The pair's span without the whitespace and comments pest's
     /// implicit-whitespace rules let it absorb after its last token.
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
-        Span::new(
-            self.source,
-            s.start(),
-            s.start() + meaningful_len(pair.as_str()),
-        )
+        let end = self.trivia.token_end(s.start(), s.end());
+        Span::new(self.source, s.start(), end)
     }
 
     fn children<'i>(&self, pair: Pair<'i, Rule>) -> Children<'i> {
@@ -458,13 +457,9 @@ impl Lower {
             })
             .map_infix(|lhs, op, rhs| {
                 let ((lhs, dl), (rhs, dr)) = (lhs?, rhs?);
-                let op = match op.as_rule() {
-                    Rule::add => BinaryOp::Add,
-                    Rule::sub => BinaryOp::Sub,
-                    Rule::mul => BinaryOp::Mul,
-                    Rule::div => BinaryOp::Div,
-                    Rule::pow => BinaryOp::Pow,
-                    _ => return Err(self.unexpected(&op)),
+                let rule = op.as_rule();
+                let Some(op) = BinaryOp::ALL.into_iter().find(|o| binary_rule(*o) == rule) else {
+                    return Err(self.unexpected(&op));
                 };
                 let span = lhs.span.to(rhs.span);
                 let kind = ExprKind::Binary {
@@ -545,20 +540,6 @@ impl Lower {
     }
 }
 
-/// The length of `text` up to the end of its last piece that is neither
-/// whitespace nor a comment.
-fn meaningful_len(text: &str) -> usize {
-    super::trivia::pieces(text)
-        .filter(|(_, piece)| {
-            !matches!(
-                piece,
-                super::trivia::Piece::Whitespace | super::trivia::Piece::Comment
-            )
-        })
-        .last()
-        .map_or(0, |(range, _)| range.end)
-}
-
 /// Builds a node one level above children of depth `child_depth`, refusing
 /// trees deeper than [`MAX_EXPR_DEPTH`].
 fn node(kind: ExprKind, span: Span, child_depth: usize) -> Result<(Expr, usize)> {
@@ -572,16 +553,45 @@ fn node(kind: ExprKind, span: Span, child_depth: usize) -> Result<(Expr, usize)>
     Ok((Expr { kind, span }, depth))
 }
 
-/// The operator table (lowest precedence first): `+ -`, `* /`, unary `-`,
-/// `^` (right-associative, so `-x^2` is `-(x^2)`), postfix `'`.
+/// The Pratt parser of expressions, built from the operator table of the
+/// AST ([`BinaryOp::precedence`], [`Precedence`]): one level per
+/// precedence, loosest first.
 fn pratt() -> &'static PrattParser<Rule> {
     static PRATT: OnceLock<PrattParser<Rule>> = OnceLock::new();
     PRATT.get_or_init(|| {
-        PrattParser::new()
-            .op(Op::infix(Rule::add, Assoc::Left) | Op::infix(Rule::sub, Assoc::Left))
-            .op(Op::infix(Rule::mul, Assoc::Left) | Op::infix(Rule::div, Assoc::Left))
-            .op(Op::prefix(Rule::neg))
-            .op(Op::infix(Rule::pow, Assoc::Right))
-            .op(Op::postfix(Rule::prime))
+        let mut pratt = PrattParser::new();
+        for level in Precedence::OPERATORS {
+            let unary = match level {
+                Precedence::Negation => Some(Op::prefix(Rule::neg)),
+                Precedence::Derivative => Some(Op::postfix(Rule::prime)),
+                _ => None,
+            };
+            let infix = BinaryOp::ALL
+                .into_iter()
+                .filter(|op| op.precedence() == level)
+                .map(|op| {
+                    let assoc = if op.is_right_associative() {
+                        Assoc::Right
+                    } else {
+                        Assoc::Left
+                    };
+                    Op::infix(binary_rule(op), assoc)
+                });
+            if let Some(ops) = infix.chain(unary).reduce(|a, b| a | b) {
+                pratt = pratt.op(ops);
+            }
+        }
+        pratt
     })
+}
+
+/// The grammar rule of a binary operator.
+fn binary_rule(op: BinaryOp) -> Rule {
+    match op {
+        BinaryOp::Add => Rule::add,
+        BinaryOp::Sub => Rule::sub,
+        BinaryOp::Mul => Rule::mul,
+        BinaryOp::Div => Rule::div,
+        BinaryOp::Pow => Rule::pow,
+    }
 }
