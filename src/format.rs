@@ -3,19 +3,23 @@
 //!
 //! Style: 2-space indentation; one item, setting or robot value per line;
 //! robot values `name = value  est e  in [lo, hi] unit` with the `=` column
-//! aligned within a robot (settings likewise within a block); minimal
-//! parentheses from the operator table of the AST ([`BinaryOp::precedence`]);
-//! numbers and units as written; blank lines between top-level items and
-//! around multi-line items; a final newline.
+//! aligned within a robot (settings likewise within a block, consecutive
+//! one-line model definitions likewise); minimal parentheses from the
+//! operator table of the AST ([`BinaryOp::precedence`]); numbers and units as
+//! written; blank lines between top-level items and around multi-line items;
+//! a final newline. `docs/format.md` is the user's description.
 //!
-//! Lists follow gofmt's rule: the author chooses the line breaks, the
-//! formatter normalises the spacing within them. A list written on one line
-//! stays on one line while it fits in [`MAX_WIDTH`] columns and holds no
-//! comment; otherwise (or when the author broke a line between its brackets)
-//! it prints broken: `[` ends the line, each of the author's lines of elements
-//! becomes one line (split one element per line where it does not fit or
-//! holds a comment), a trailing comma, `]` on its own line. The rows of a
-//! matrix printed one per line have their columns aligned.
+//! Line breaks follow gofmt's rule: the author chooses them, the formatter
+//! normalises the spacing within them. A robot, fleet, `controller`,
+//! `simulate` or `graph` block written on one line stays on one line while it
+//! fits in [`MAX_WIDTH`] columns and holds no comment. A list written on one
+//! line stays on one line likewise; otherwise (or when the author broke a
+//! line between its brackets) it prints broken: `[` ends the line, each of
+//! the author's lines of elements becomes one line (split one element per
+//! line where it does not fit or holds a comment), a trailing comma, `]` on
+//! its own line. The rows of a matrix printed one per line have their columns
+//! aligned. A sum breaks where the author broke it and where it would pass
+//! the width.
 //!
 //! Comments, blank lines and line breaks come from the trivia the parse
 //! records beside the AST ([`crate::syntax::trivia::Trivia`]); this module
@@ -38,7 +42,8 @@ use crate::syntax::{self, SyntaxError};
 #[cfg(test)]
 mod tests;
 
-/// Lines longer than this break their lists one element per line.
+/// The line width: a list or sum that would pass it breaks, and a one-line
+/// block must fit in it.
 pub const MAX_WIDTH: usize = 100;
 
 /// Matrix columns are aligned unless a column's widest cell is longer than
@@ -59,12 +64,13 @@ const ALIGN_RATIO: f64 = 2.5;
 /// The output always parses. When the canonical spelling would not (it
 /// would nest brackets deeper than [`syntax::MAX_NESTING`], chain more
 /// operators than the parser takes, or outgrow [`syntax::MAX_SOURCE_BYTES`]),
-/// the file is printed again without the parentheses the style adds for
-/// reading (`- -x` for `-(-x)`, `a^-b` for `a^(-b)`), and when that does not
-/// parse either, the text is returned as written.
+/// the file is printed again with the parentheses of its source and without
+/// those the style adds for reading (`- -x` for `-(-x)`, `a^-b` for
+/// `a^(-b)`). That spelling parses unless the formatted file would outgrow
+/// the size limit; then the text is returned as written.
 pub fn format_source(text: &str) -> Result<String, SyntaxError> {
     let parsed = syntax::parse_with_trivia(SourceId(0), text)?;
-    for style in [Style::Canonical, Style::Compact] {
+    for style in [Style::Canonical, Style::SourceParentheses] {
         let mut printer = Printer::new(text, &parsed.trivia, style);
         printer.file(&parsed.file);
         let formatted = printer.finish();
@@ -81,9 +87,10 @@ enum Style {
     /// `-(-a)` rather than `- -a` (which reads like a graph edge), and
     /// `a^(-b)` rather than `a^-b`.
     Canonical,
-    /// Only the parentheses the meaning needs, for expressions whose
-    /// canonical spelling would nest deeper than the parser accepts.
-    Compact,
+    /// The parentheses the meaning needs and those the source wrote, and no
+    /// more (`- -a`, `a^-b`): for files whose canonical spelling crosses a
+    /// parser limit (the source's own spelling, being valid, does not).
+    SourceParentheses,
 }
 
 /// One comment of the source: its byte range and text.
@@ -1148,12 +1155,15 @@ impl<'s> Printer<'s> {
     }
 
     /// The terms of the sum `t0 + t1 - t2 ...`, each with the operator
-    /// before it; empty when `e` is not a sum.
-    fn sum_terms(e: &Expr) -> Vec<(Option<BinaryOp>, &Expr)> {
+    /// before it; empty when `e` is not a sum. (A sum in parentheses the
+    /// style keeps is one term.)
+    fn sum_terms<'e>(&self, e: &'e Expr) -> Vec<(Option<BinaryOp>, &'e Expr)> {
         let mut terms: Vec<(Option<BinaryOp>, &Expr)> = Vec::new();
         let mut cur = e;
         while let ExprKind::Binary { op, lhs, rhs } = &cur.kind {
-            if op.precedence() != Precedence::Sum {
+            if op.precedence() != Precedence::Sum
+                || (!terms.is_empty() && self.keeps_source_parens(cur))
+            {
                 break;
             }
             terms.push((Some(*op), rhs));
@@ -1179,7 +1189,7 @@ impl<'s> Printer<'s> {
             } => rhs,
             _ => e,
         };
-        Self::sum_terms(sum).windows(2).any(|pair| {
+        self.sum_terms(sum).windows(2).any(|pair| {
             self.trivia
                 .has_line_break(end(pair[0].1.span), start(pair[1].1.span))
         })
@@ -1190,7 +1200,7 @@ impl<'s> Printer<'s> {
     /// pass [`MAX_WIDTH`]; continuation lines are indented two levels. False
     /// (nothing printed) when `e` is not a sum.
     fn sum_chain(&mut self, e: &Expr, suffix: &str) -> bool {
-        let terms = Self::sum_terms(e);
+        let terms = self.sum_terms(e);
         if terms.is_empty() {
             return false;
         }
@@ -1199,11 +1209,9 @@ impl<'s> Printer<'s> {
         for (k, (op, term)) in terms.iter().enumerate() {
             // The right operand of `+` or `-` is parenthesised when it is itself
             // a sum (`a - (b - c)`).
-            let mut text = self.expr(term);
+            let needs = op.is_some_and(|op| self.rhs_needs_parens(op, term));
+            let mut text = self.paren_if(term, needs);
             if let Some(op) = op {
-                if self.rhs_needs_parens(*op, term) {
-                    text = format!("({text})");
-                }
                 text = format!("{} {text}", op.symbol());
             }
             let last = k + 1 == terms.len();
@@ -1245,10 +1253,7 @@ impl<'s> Printer<'s> {
         if !matches!(op, BinaryOp::Mul | BinaryOp::Div) || !is_sum {
             return false;
         }
-        let mut l = self.expr(lhs);
-        if self.lhs_needs_parens(*op, lhs) {
-            l = format!("({l})");
-        }
+        let l = self.paren_if(lhs, self.lhs_needs_parens(*op, lhs));
         self.push(&format!("{l} {} (", op.symbol()));
         self.sum_chain(rhs, &format!("){suffix}"))
     }
@@ -1281,6 +1286,9 @@ impl<'s> Printer<'s> {
     /// True when `e`, printed, ends with a unit that an operator written after
     /// it could extend.
     fn ends_with_unit(&self, e: &Expr) -> bool {
+        if self.keeps_source_parens(e) {
+            return false;
+        }
         match &e.kind {
             ExprKind::Number {
                 unit: Some(_),
@@ -1295,8 +1303,48 @@ impl<'s> Printer<'s> {
         }
     }
 
-    /// `e` on one line with minimal parentheses.
+    /// `e` on one line, in parentheses when `needs` (and not already in the
+    /// parentheses the style keeps from the source).
+    fn paren_if(&self, e: &Expr, needs: bool) -> String {
+        let text = self.expr(e);
+        if needs && !self.keeps_source_parens(e) {
+            format!("({text})")
+        } else {
+            text
+        }
+    }
+
+    /// True when the style keeps the parentheses the source wrote around
+    /// `e`, and it had some.
+    fn keeps_source_parens(&self, e: &Expr) -> bool {
+        if self.style != Style::SourceParentheses
+            || self.src.as_bytes().get(start(e.span)) != Some(&b'(')
+        {
+            return false;
+        }
+        // The span of a parenthesised expression is that of its parentheses;
+        // a binary or postfix expression whose leftmost operand is
+        // parenthesised starts with `(` too, at that operand.
+        match &e.kind {
+            ExprKind::Binary { lhs, .. } => start(lhs.span) > start(e.span),
+            ExprKind::Derivative(x) => start(x.span) > start(e.span),
+            _ => true,
+        }
+    }
+
+    /// `e` on one line with minimal parentheses (and, in the
+    /// [`Style::SourceParentheses`] style, those of the source).
     fn expr(&self, e: &Expr) -> String {
+        let text = self.bare_expr(e);
+        if self.keeps_source_parens(e) {
+            format!("({text})")
+        } else {
+            text
+        }
+    }
+
+    /// `e` on one line without parentheses around itself.
+    fn bare_expr(&self, e: &Expr) -> String {
         match &e.kind {
             ExprKind::Number {
                 value,
@@ -1315,37 +1363,23 @@ impl<'s> Printer<'s> {
             }
             ExprKind::Name(name) => name.clone(),
             ExprKind::Derivative(x) => {
-                let inner = self.expr(x);
-                if x.precedence() < Precedence::Derivative {
-                    format!("({inner})'")
-                } else {
-                    format!("{inner}'")
-                }
+                let inner = self.paren_if(x, x.precedence() < Precedence::Derivative);
+                format!("{inner}'")
             }
             ExprKind::Neg(x) => {
-                let inner = self.expr(x);
                 // `-(-a)` rather than `- -a`, which reads like a graph edge;
                 // `- -a` (never `--a`) where the parentheses would nest too deep.
-                let double = matches!(x.kind, ExprKind::Neg(_));
-                if x.precedence() < Precedence::Negation
-                    || (double && self.style == Style::Canonical)
-                {
-                    format!("-({inner})")
-                } else if double {
+                let double = matches!(x.kind, ExprKind::Neg(_)) && self.style == Style::Canonical;
+                let inner = self.paren_if(x, double || x.precedence() < Precedence::Negation);
+                if inner.starts_with('-') {
                     format!("- {inner}")
                 } else {
                     format!("-{inner}")
                 }
             }
             ExprKind::Binary { op, lhs, rhs } => {
-                let mut l = self.expr(lhs);
-                if self.lhs_needs_parens(*op, lhs) {
-                    l = format!("({l})");
-                }
-                let mut r = self.expr(rhs);
-                if self.rhs_needs_parens(*op, rhs) {
-                    r = format!("({r})");
-                }
+                let l = self.paren_if(lhs, self.lhs_needs_parens(*op, lhs));
+                let r = self.paren_if(rhs, self.rhs_needs_parens(*op, rhs));
                 match op {
                     BinaryOp::Pow => format!("{l}^{r}"),
                     _ => format!("{l} {} {r}", op.symbol()),

@@ -7,7 +7,7 @@
 //!
 //! | stage | module | input | output |
 //! |---|---|---|---|
-//! | parse | [`syntax`] | source text | pest pairs, lowered to [`syntax::ast::File`] |
+//! | parse | [`syntax`] | source text | pest pairs, lowered to [`syntax::ast::File`]; [`syntax::Parsed`] adds its [`syntax::trivia::Trivia`] |
 //! | check | [`check`] | [`syntax::ast::File`]s + stdlib | [`ir::Scenario`] (resolved, unit-checked) |
 //! | models | [`models`] | [`ir::Model`] | [`models::SymbolicModel`], compiled tapes, model checks |
 //! | symbolic | [`symbolic`] | expressions | hash-consed DAG, derivatives, intervals, evaluation tapes |
@@ -24,6 +24,9 @@
 //! The library does no I/O: files reach it through [`source::SourceLoader`],
 //! and only the binary's CLI module touches the file system, the terminal and
 //! the clock.
+//!
+//! [`format`] prints a parsed file back in canonical form, from its AST and
+//! the trivia the parse recorded beside it.
 #![deny(unsafe_code)]
 
 pub mod check;

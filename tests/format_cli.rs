@@ -1,5 +1,7 @@
-//! `syncc fmt FILE... [--check]`: rewriting in place, `--check` reporting
-//! and exit codes, and syntax errors leaving files untouched.
+//! `syncc fmt PATH... [--check]`: rewriting in place, `--check` reporting
+//! and exit codes, syntax errors leaving files untouched, directories
+//! formatted file by file in sorted order, and the repository's own files
+//! being canonical.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -99,4 +101,70 @@ fn fmt_missing_file_is_an_input_error() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no such file"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fmt_formats_every_sync_file_under_a_directory_in_sorted_order() {
+    let dir = folder("tree");
+    let make = |sub: &str| {
+        if let Err(e) = std::fs::create_dir_all(dir.join(sub)) {
+            panic!("cannot create {sub}: {e}");
+        }
+    };
+    make("b/inner");
+    make(".hidden");
+    let messy = [
+        dir.join("b/inner/z.sync"),
+        dir.join("b/a.sync"),
+        dir.join("c.sync"),
+    ];
+    for file in &messy {
+        write(file, MESSY);
+    }
+    write(&dir.join("tidy.sync"), TIDY);
+    write(&dir.join(".hidden/h.sync"), MESSY);
+    write(&dir.join("b/notes.txt"), MESSY);
+
+    let root = dir.to_string_lossy().into_owned();
+    let out = syncc(&["fmt", "--check", &root]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let listed: Vec<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    // Sorted by name at each level: `b/a.sync`, then `b/inner/z.sync`, then `c.sync`.
+    let expected: Vec<String> = [&messy[1], &messy[0], &messy[2]]
+        .iter()
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(listed, expected);
+
+    let out = syncc(&["fmt", &root]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    for file in &messy {
+        assert_eq!(read(file), TIDY, "{}", file.display());
+    }
+    // Hidden folders and other files are left alone.
+    assert_eq!(read(&dir.join(".hidden/h.sync")), MESSY);
+    assert_eq!(read(&dir.join("b/notes.txt")), MESSY);
+    let out = syncc(&["fmt", "--check", &root]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fmt_check_passes_on_the_repository() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = syncc(&[
+        "fmt",
+        "--check",
+        &format!("{root}/examples"),
+        &format!("{root}/stdlib"),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "not canonical:\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
 }

@@ -1,7 +1,10 @@
 //! Properties of `syncc::format::format_source`: idempotence, meaning
-//! preservation (the AST with spans erased is unchanged) and comment
-//! preservation, on every file of the repository that parses, on every
-//! `sync` block of docs/language.md, and on generated scenarios.
+//! preservation (the AST with spans erased is unchanged), comment
+//! preservation and valid output, on every file of the repository that
+//! parses, on every `sync` block of docs/language.md, and on generated
+//! scenarios and expressions that strain the parser's limits; the author's
+//! line breaks in lists and the alignment of matrix columns; and that the
+//! `sync` blocks of `docs/` and `README.md` are canonical.
 
 use proptest::prelude::*;
 use syncc::format::format_source;
@@ -137,6 +140,71 @@ fn language_doc_blocks_format_stably() {
         }
     }
     assert!(count >= 10, "only {count} doc blocks formatted");
+}
+
+/// Every ```sync block of the Markdown files in `docs/` and of `README.md`:
+/// (file:line, text).
+fn doc_blocks() -> Vec<(String, String)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut docs: Vec<std::path::PathBuf> = std::fs::read_dir(root.join("docs"))
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "md"))
+                .collect()
+        })
+        .unwrap_or_default();
+    docs.sort();
+    docs.push(root.join("README.md"));
+    let mut blocks = Vec::new();
+    for path in docs {
+        let doc = std::fs::read_to_string(&path).unwrap_or_default();
+        let name = path
+            .strip_prefix(root)
+            .unwrap_or(&path)
+            .display()
+            .to_string();
+        let mut block: Option<(usize, String)> = None;
+        for (n, line) in doc.lines().enumerate() {
+            match &mut block {
+                None if line.trim_start().starts_with("```sync") => {
+                    block = Some((n + 1, String::new()))
+                }
+                Some((start, text)) if line.trim_start().starts_with("```") => {
+                    blocks.push((format!("{name}:{start}"), std::mem::take(text)));
+                    block = None;
+                }
+                Some((_, text)) => {
+                    text.push_str(line);
+                    text.push('\n');
+                }
+                None => {}
+            }
+        }
+    }
+    blocks
+}
+
+#[test]
+fn doc_blocks_are_canonical() {
+    let mut checked = 0;
+    let mut changed = Vec::new();
+    for (name, text) in doc_blocks() {
+        if syncc::syntax::parse(SourceId(0), &text).is_err() {
+            continue;
+        }
+        checked += 1;
+        match format_source(&text) {
+            Ok(formatted) if formatted == text => {}
+            Ok(formatted) => changed.push(format!("{name}: formats to\n{formatted}")),
+            Err(e) => changed.push(format!("{name}: {e}")),
+        }
+    }
+    assert!(checked >= 40, "only {checked} doc blocks parse");
+    assert!(
+        changed.is_empty(),
+        "doc blocks that are not canonical (reformat them with `syncc fmt`):\n{}",
+        changed.join("\n")
+    );
 }
 
 /// The checked scenario and models of `text` as JSON with spans erased,
@@ -525,5 +593,163 @@ proptest! {
         let text = join(&t, &seps);
         prop_assume!(syncc::syntax::parse(SourceId(0), &text).is_ok());
         assert_properties("generated model", &text);
+    }
+}
+
+// ---------------------------------------------------- the author's breaks --
+
+/// The output line of each `v<k>w` element of `formatted`.
+fn element_lines(formatted: &str, count: usize) -> Vec<Option<usize>> {
+    (0..count)
+        .map(|k| {
+            let name = format!("v{k}w");
+            formatted.lines().position(|l| {
+                l.split(|c: char| !c.is_alphanumeric())
+                    .any(|word| word == name)
+            })
+        })
+        .collect()
+}
+
+/// `n` random spaces (0, 1 or 3).
+fn spaces() -> impl Strategy<Value = &'static str> {
+    prop_oneof![Just(""), Just(" "), Just("   ")]
+}
+
+/// A valid expression that strains the parser's limits: chains of unary
+/// minus (spelt `- -a` or `-(-a)`), chains of `^`, parentheses, broken
+/// sums, lists.
+fn straining_expr() -> impl Strategy<Value = String> {
+    let atom = prop_oneof![
+        Just("a".to_owned()),
+        Just("2".to_owned()),
+        Just("1 m".to_owned())
+    ];
+    atom.prop_recursive(5, 48, 3, |inner| {
+        prop_oneof![
+            (1usize..66, inner.clone(), any::<bool>()).prop_map(|(n, e, nested)| {
+                if nested {
+                    let n = n.min(20);
+                    format!("{}{e}{}", "-(".repeat(n), ")".repeat(n))
+                } else {
+                    format!("{}({e})", "- ".repeat(n))
+                }
+            }),
+            prop::collection::vec(inner.clone(), 2..24).prop_map(|v| {
+                let parts: Vec<String> = v.iter().map(|e| format!("({e})")).collect();
+                parts.join("^")
+            }),
+            inner.clone().prop_map(|e| format!("(({e}))")),
+            // A sum the author broke over lines, which prints broken.
+            prop::collection::vec(inner.clone(), 2..4)
+                .prop_map(|v| format!("({})", v.join("\n + "))),
+            prop::collection::vec(inner, 1..3).prop_map(|v| format!("[{}]", v.join(", "))),
+        ]
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        max_global_rejects: 100_000,
+        ..ProptestConfig::default()
+    })]
+
+    /// Formatting any valid file yields a valid file with the same meaning,
+    /// even where the canonical spelling would cross a parser limit.
+    #[test]
+    fn formatting_a_valid_file_yields_a_valid_file(
+        e in straining_expr(),
+        depth in 0usize..4,
+        context in 0u8..2,
+    ) {
+        let value = format!("{}{e}{}", "[".repeat(depth), "]".repeat(depth));
+        let text = match context {
+            0 => format!("model M {{ let x = {value} }}"),
+            _ => format!(
+                "scenario s {{ robot r: P {{ controller {{ K = {value} }} }} reference = [{value}] }}"
+            ),
+        };
+        prop_assume!(syncc::syntax::parse(SourceId(0), &text).is_ok());
+        assert_properties("straining", &text);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// Elements the author wrote on one line of a broken list share an
+    /// output line; elements on different lines stay apart.
+    #[test]
+    fn lists_keep_the_authors_lines(
+        groups in prop::collection::vec(1usize..6, 1..6),
+        gaps in prop::collection::vec(spaces(), 64),
+        nested in any::<bool>(),
+    ) {
+        let mut k = 0;
+        let mut lines = Vec::new();
+        for size in &groups {
+            let names: Vec<String> = (k..k + size)
+                .map(|i| format!("v{i}w{}", gaps[i % gaps.len()]))
+                .collect();
+            lines.push(names.join(","));
+            k += size;
+        }
+        let list = format!("[{}]", lines.join(",\n"));
+        let value = if nested { format!("[{list}, [b]]") } else { list };
+        let text = format!("model M {{ let x = {value} }}");
+        assert_properties("authored list", &text);
+        let formatted = format_source(&text).unwrap_or_default();
+        let at = element_lines(&formatted, k);
+        prop_assert!(at.iter().all(Option::is_some), "{formatted}");
+        let mut first = 0;
+        for size in &groups {
+            for i in first..first + size {
+                if i > first {
+                    prop_assert_eq!(at[i], at[i - 1], "split inside a line\n{}", formatted);
+                } else if i > 0 {
+                    prop_assert_ne!(at[i], at[i - 1], "joined lines\n{}", formatted);
+                }
+            }
+            first += size;
+        }
+        if groups.len() == 1 && !nested {
+            // Written on one line, and it fits: it stays on the `let` line.
+            prop_assert!(formatted.contains("  let x = [v0w"), "{}", formatted);
+        }
+    }
+
+    /// The rows of a numeric matrix written one row per line align their
+    /// columns: every comma and closing bracket of a column at one position.
+    #[test]
+    fn matrices_align_their_columns(
+        rows in prop::collection::vec(
+            prop::collection::vec(
+                prop_oneof![Just("1"), Just("-2.5"), Just("10.25"), Just("0.001 kg"), Just("-300")],
+                3,
+            ),
+            2..6,
+        ),
+        gaps in prop::collection::vec(spaces(), 16),
+    ) {
+        let written: Vec<String> = rows
+            .iter()
+            .enumerate()
+            .map(|(r, row)| format!("[{}]", row.join(&format!(",{}", gaps[r % gaps.len()]))))
+            .collect();
+        let text = format!("model M {{ let K = [{}] }}", written.join(",\n"));
+        assert_properties("matrix", &text);
+        let formatted = format_source(&text).unwrap_or_default();
+        let printed: Vec<&str> = formatted
+            .lines()
+            .filter(|l| l.trim_start().starts_with('['))
+            .collect();
+        prop_assert_eq!(printed.len(), rows.len(), "{}", formatted);
+        let ends = |l: &str| -> Vec<usize> {
+            l.match_indices([',', ']']).map(|(i, _)| i).collect()
+        };
+        for line in &printed {
+            prop_assert_eq!(ends(line), ends(printed[0]), "{}", formatted);
+        }
     }
 }

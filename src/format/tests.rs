@@ -112,6 +112,18 @@ graph complete(a,bb) controller{gamma=0.75 K=6 I beta=40 I} reference=[40 deg*si
 }
 
 #[test]
+fn snapshot_messy_scenario_over_several_lines() {
+    let src = r#"use std::planar2::Planar2 scenario s{robot a:Planar2{m1=11 kg est 11.5 kg in[10,12]kg
+x0=[80 deg,10 deg] lc1=0.3 m} robot bb:Planar2{m1=8 kg +- 5%   controller{K=8 I
+}}
+graph{complete(a,bb)} controller{gamma=0.75
+K=6 I beta=40 I} reference=[40 deg*sin(2*pi*t/1 s),
+20 deg*sin(2*pi*t/1 s)] simulate{duration=4 s step=1 ms
+method=rk4}}"#;
+    insta::assert_snapshot!(fmt(src));
+}
+
+#[test]
 fn snapshot_messy_model_with_comments() {
     let src = r#"// A model header comment.
 model  Arm{joints q1,q2 // the joints
@@ -205,4 +217,231 @@ fn scaled_sums_break_inside_their_parentheses() {
     assert!(out.lines().all(|l| l.len() <= MAX_WIDTH), "{out}");
     assert!(out.contains("  potential = g * (m0 * sin(q0)"), "{out}");
     assert!(out.contains("      + m11 * sin(q11))\n"), "{out}");
+}
+
+// ------------------------------------------------- the author's line breaks --
+
+#[test]
+fn a_list_written_on_one_line_stays_on_one_line() {
+    assert_eq!(fmt_expr("[ a,b ,  c ]"), "[a, b, c]");
+    assert_eq!(fmt_expr("[[1, 2], [3, 4]]"), "[[1, 2], [3, 4]]");
+}
+
+#[test]
+fn the_authors_lines_of_elements_are_kept() {
+    let out = fmt("model M { let x = [a, b,\n c, d, e,\n f] }");
+    assert_eq!(
+        out,
+        "model M {\n  let x = [\n    a, b,\n    c, d, e,\n    f,\n  ]\n}\n"
+    );
+    // A break after `[` only: the elements stay together on their own line.
+    let out = fmt("model M { let x = [\n a, b, c] }");
+    assert_eq!(out, "model M {\n  let x = [\n    a, b, c,\n  ]\n}\n");
+}
+
+#[test]
+fn a_line_of_elements_that_does_not_fit_goes_one_per_line() {
+    let long: Vec<String> = (0..12).map(|i| format!("element_{i} * 10")).collect();
+    let src = format!("model M {{ let x = [a,\n {}] }}", long.join(", "));
+    let out = fmt(&src);
+    assert!(out.contains("    a,\n    element_0 * 10,\n"), "{out}");
+    assert!(out.lines().all(|l| l.len() <= MAX_WIDTH), "{out}");
+}
+
+#[test]
+fn a_comment_inside_a_line_of_elements_splits_it() {
+    let out = fmt("model M { let x = [a, /* c */ b,\n c] }");
+    assert_eq!(
+        out,
+        "model M {\n  let x = [\n    a,  /* c */\n    b,\n    c,\n  ]\n}\n"
+    );
+}
+
+#[test]
+fn a_break_inside_a_nested_list_breaks_the_lists_around_it() {
+    let out = fmt("model M { let x = [[a,\n b], [c, d]] }");
+    assert_eq!(
+        out,
+        "model M {\n  let x = [\n    [\n      a,\n      b,\n    ],\n    [c, d],\n  ]\n}\n"
+    );
+}
+
+#[test]
+fn matrix_rows_align_their_columns() {
+    let out = fmt("model M { let K = [[1, -0.5, a],\n[10.25, 2, long_name]] }");
+    assert_eq!(
+        out,
+        "model M {\n  let K = [\n    [    1, -0.5, a],\n    [10.25,    2, long_name],\n  ]\n}\n"
+    );
+    // Symbolic cells are left-justified, the last column is not padded.
+    let out = fmt("model M { inertia = [[m * l^2, h],\n[h, m]] }");
+    assert!(
+        out.contains("    [m * l^2, h],\n    [h,       m],\n"),
+        "{out}"
+    );
+}
+
+#[test]
+fn matrix_columns_of_very_different_widths_are_not_aligned() {
+    let wide = "m1 * lc1^2 + m2 * (l1^2 + lc2^2 + 2 * l1 * lc2 * cos(q2)) + extra";
+    let out = fmt(&format!("model M {{ inertia = [[{wide}, a],\n[a, b]] }}"));
+    assert!(out.contains("    [a, b],\n"), "{out}");
+}
+
+#[test]
+fn a_flat_matrix_broken_for_width_prints_aligned_rows() {
+    let row = |k: usize| {
+        (0..4)
+            .map(|j| format!("c{k}{j}{}", "x".repeat(j * k)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let src = format!(
+        "model M {{ let x = [[{}], [{}], [{}]] }}",
+        row(1),
+        row(2),
+        row(3)
+    );
+    let once = fmt(&src);
+    assert_eq!(fmt(&once), once, "not idempotent");
+    let rows: Vec<&str> = once
+        .lines()
+        .filter(|l| l.trim_start().starts_with("[c"))
+        .collect();
+    assert_eq!(rows.len(), 3, "{once}");
+    // Each column starts at one position in every row.
+    for j in 0..4 {
+        let starts: Vec<Option<usize>> = (1..=3)
+            .map(|k| rows[k - 1].find(&format!("c{k}{j}")))
+            .collect();
+        assert!(
+            starts.iter().all(|s| s.is_some() && *s == starts[0]),
+            "{once}"
+        );
+    }
+}
+
+#[test]
+fn sums_keep_the_authors_breaks_between_terms() {
+    let out = fmt("model M { potential = g * (a * sin(q1)\n + b * sin(q2)\n    + c) }");
+    assert_eq!(
+        out,
+        "model M {\n  potential = g * (a * sin(q1)\n      + b * sin(q2)\n      + c)\n}\n"
+    );
+    let out = fmt("model M { let x = a +\n b + c }");
+    assert_eq!(out, "model M {\n  let x = a\n      + b + c\n}\n");
+}
+
+#[test]
+fn a_block_written_on_one_line_stays_on_one_line() {
+    let out = fmt("scenario s { robot a: P {m=1 kg   l = 2 m  controller{K=6 I}}\n controller { gamma = 0.75 } }");
+    assert_eq!(
+        out,
+        "scenario s {\n  robot a: P { m = 1 kg  l = 2 m  controller { K = 6 I } }\n  controller { gamma = 0.75 }\n}\n"
+    );
+}
+
+#[test]
+fn a_one_line_block_that_is_too_long_or_holds_a_comment_expands() {
+    let settings: Vec<String> = (0..12).map(|i| format!("setting{i} = {i}")).collect();
+    let out = fmt(&format!(
+        "scenario s {{ simulate {{ {} }} }}",
+        settings.join("  ")
+    ));
+    assert!(out.contains("  simulate {\n    setting0  = 0\n"), "{out}");
+    let out = fmt("scenario s { controller { gamma = 0.75 /* c */ } }");
+    assert!(
+        out.contains("  controller {\n    gamma = 0.75  /* c */\n  }\n"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_single_graph_item_needs_no_braces() {
+    let out = fmt("scenario s { graph {\n a -- b\n} }");
+    assert_eq!(out, "scenario s {\n  graph a -- b\n}\n");
+}
+
+#[test]
+fn consecutive_one_line_definitions_align_their_equals() {
+    let out =
+        fmt("model M { inertia = [[m]]\n coriolis = auto\n gravity = auto\n\n potential = auto }");
+    assert_eq!(
+        out,
+        "model M {\n  inertia  = [[m]]\n  coriolis = auto\n  gravity  = auto\n\n  potential = auto\n}\n"
+    );
+}
+
+// ------------------------------------------------------------ whitespace --
+
+#[test]
+fn a_byte_order_mark_is_whitespace_and_kept_at_the_start() {
+    assert_eq!(
+        fmt("\u{FEFF}model M {\u{FEFF}param\u{FEFF}m: kg }"),
+        "\u{FEFF}model M {\n  param m: kg\n}\n"
+    );
+}
+
+#[test]
+fn a_lone_carriage_return_breaks_lines() {
+    assert_eq!(
+        fmt("model M {\r  param m: kg // mass\r\r  param l: m\r}\r"),
+        "model M {\n  param m: kg  // mass\n\n  param l: m\n}\n"
+    );
+}
+
+// ---------------------------------------------------------------- limits --
+
+/// `n` unary minuses before `1 deg`, in a robot's `x0` (three brackets deep).
+fn negations_in_a_scenario(n: usize) -> String {
+    format!(
+        "use std::planar2::Planar2\nscenario s {{ robot a: Planar2 {{ x0 = [{}1 deg, 0 deg] }} }}\n",
+        "- ".repeat(n)
+    )
+}
+
+#[test]
+fn sixty_four_unary_minuses_keep_a_valid_spelling() {
+    // The size that failed: `-(-(...))` would nest 66 brackets deep.
+    let src = negations_in_a_scenario(64);
+    assert!(syntax::parse(SourceId(0), &src).is_ok());
+    let out = fmt(&src);
+    assert!(syntax::parse(SourceId(0), &out).is_ok(), "{out}");
+    assert!(out.contains("- - -1 deg,"), "{out}");
+    assert_eq!(fmt(&out), out, "not idempotent");
+    // Where the parentheses fit, they stay.
+    assert_eq!(fmt_expr("- - - a"), "-(-(-a))");
+    let shallow = fmt(&negations_in_a_scenario(8));
+    assert!(
+        shallow.contains("-(-(-(-(-(-(-(-1 deg))))))),"),
+        "{shallow}"
+    );
+}
+
+#[test]
+fn a_file_whose_canonical_spelling_crosses_a_limit_keeps_its_parentheses() {
+    // 3 × 40 powers, each level within the parser's limit of 64 operators;
+    // the canonical spelling drops the parentheses (`^` groups from the
+    // right) and would chain 120.
+    let chain = vec!["x"; 40].join("^");
+    let src = format!("model M {{ let y = {chain}^({chain}^(({chain}))) }}");
+    assert!(syntax::parse(SourceId(0), &src).is_ok());
+    let out = fmt(&src);
+    assert_eq!(
+        out,
+        format!("model M {{\n  let y = {chain}^({chain}^({chain}))\n}}\n")
+    );
+    assert_eq!(fmt(&out), out, "not idempotent");
+}
+
+#[test]
+fn a_file_that_would_outgrow_the_size_limit_is_kept_as_written() {
+    // Formatted, the file grows by 8 bytes (indentation, line breaks).
+    let head = "model M{joints q}//";
+    let src = format!(
+        "{head}{}",
+        "x".repeat(syntax::MAX_SOURCE_BYTES - head.len())
+    );
+    assert!(syntax::parse(SourceId(0), &src).is_ok());
+    assert!(fmt(&src) == src, "the text changed");
 }

@@ -63,7 +63,7 @@ fn wrong_coriolis_sign_breaks_skew_symmetry() {
     let source = include_str!("../../examples/paper.sync").replace(
         "use std::planar2::Planar2",
         &include_str!("../../stdlib/planar2.sync")
-            .replace("[h * q1', 0 kg m^2/s]", "[-h * q1', 0 kg m^2/s]"),
+            .replace("[h * q1',  0 kg m^2/s]", "[-h * q1', 0 kg m^2/s]"),
     );
     let (_, result) = check_text("paper.sync", &source, &MemoryFiles::default());
     let scenario = result.ok().and_then(|c| c.scenario).expect("checks");

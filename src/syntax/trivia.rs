@@ -264,6 +264,50 @@ mod tests {
     }
 
     #[test]
+    fn the_scanners_whitespace_is_the_grammars() {
+        let candidates = ('\0'..='\u{3000}').chain([
+            '\u{180E}',
+            '\u{205F}',
+            '\u{FEFF}',
+            '\u{FFFE}',
+            '\u{E0020}',
+        ]);
+        for c in candidates {
+            let text = format!("model M {{{c}}}");
+            let grammar = crate::syntax::parse(SourceId(0), &text).is_ok();
+            assert_eq!(
+                grammar,
+                is_whitespace(c),
+                "U+{:04X}: the grammar and the scanner disagree",
+                c as u32
+            );
+            let whitespace = pieces(&c.to_string())
+                .all(|(_, p)| matches!(p, Piece::Whitespace | Piece::LineBreak));
+            assert_eq!(whitespace, is_whitespace(c), "U+{:04X}", c as u32);
+        }
+    }
+
+    #[test]
+    fn spans_end_before_a_trailing_byte_order_mark() {
+        let text = "model M { let x = a\u{FEFF} /* c */\u{FEFF} }";
+        let parsed = crate::syntax::parse_with_trivia(SourceId(0), text);
+        let Ok(parsed) = parsed else {
+            panic!("{parsed:?}");
+        };
+        let Some(crate::syntax::ast::Item::Model(model)) = parsed.file.items.first() else {
+            panic!("no model");
+        };
+        let Some(crate::syntax::ast::ModelItem::Let { value, .. }) = model.items.first() else {
+            panic!("no let");
+        };
+        assert_eq!(
+            &text[value.span.start as usize..value.span.end as usize],
+            "a"
+        );
+        assert_eq!(parsed.trivia.comments.len(), 1);
+    }
+
+    #[test]
     fn tokens_are_found_across_whitespace_and_comments() {
         let text = "a  /* b */\n\u{FEFF} // c\n  d \"//\" e";
         let trivia = Trivia::scan(SourceId(0), text);
