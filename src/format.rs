@@ -56,8 +56,8 @@ const ALIGN_RATIO: f64 = 2.5;
 
 /// Formats one `.sync` file canonically, keeping every comment.
 ///
-/// Returns the syntax error that stops the parse, if any; the output
-/// always ends with a newline (an empty file stays empty). A byte-order mark
+/// Returns the syntax error that stops the parse, if any; the output ends
+/// with a newline (an empty file stays empty). A byte-order mark
 /// at the start of the file is kept; elsewhere it is whitespace, which the
 /// formatter normalises away.
 ///
@@ -128,11 +128,11 @@ struct Printer<'s> {
     last_end: usize,
 }
 
-fn start(span: crate::span::Span) -> usize {
+fn start(span: Span) -> usize {
     span.start as usize
 }
 
-fn end(span: crate::span::Span) -> usize {
+fn end(span: Span) -> usize {
     span.end as usize
 }
 
@@ -212,12 +212,9 @@ impl<'s> Printer<'s> {
         }
     }
 
-    /// True when a pending comment starts inside `[from, to)`.
+    /// True when a comment starts inside `[from, to)`.
     fn has_comment_in(&self, from: usize, to: usize) -> bool {
-        self.comments[self.next..]
-            .iter()
-            .take_while(|c| c.start < to)
-            .any(|c| c.start >= from)
+        !self.trivia.comments_in(from, to).is_empty()
     }
 
     /// Starts a line for source text beginning at `pos`.
