@@ -1488,7 +1488,8 @@ fn odd_numbers_are_clean() {
             Some("sync::syntax::number_out_of_range"),
         ),
     ] {
-        let text = PAPER.replacen("0.45 m   est", &format!("{number} m   est"), 1);
+        assert!(PAPER.contains("0.45 m  est"));
+        let text = PAPER.replacen("0.45 m  est", &format!("{number} m  est"), 1);
         let outcome = must_examine(&text);
         if let Some(code) = code {
             assert_code(&outcome, code, &text);
