@@ -69,31 +69,11 @@ pub struct Checked {
 /// Checks the file `root` of `sources` (already added), loading imports
 /// through `loader`. On failure returns every error and warning, sorted.
 ///
-/// The work runs on a thread of its own with a large stack: the front end
-/// recurses over expressions (bounded by the parser's limits), and the
-/// caller's thread may be small (2 MiB for a test).
+/// The work runs on the caller's thread: the front end's recursive walks
+/// (bounded by the parser's and the checker's limits) grow the stack on
+/// demand through [`crate::stack`], so a small thread (2 MiB for a test)
+/// is enough.
 pub fn check(
-    sources: &mut SourceMap,
-    root: SourceId,
-    loader: &dyn SourceLoader,
-) -> Result<Checked, Vec<FrontendError>> {
-    const FRONT_END_STACK: usize = 256 * 1024 * 1024;
-    std::thread::scope(|scope| {
-        let worker = std::thread::Builder::new()
-            .name("syncc-front-end".to_owned())
-            .stack_size(FRONT_END_STACK)
-            .spawn_scoped(scope, || check_on_this_thread(sources, root, loader));
-        match worker.map(|w| w.join()) {
-            Ok(Ok(result)) => result,
-            _ => Err(vec![FrontendError::Syntax(SyntaxError::Internal {
-                span: Span::file_start(root),
-                detail: "the front end's thread could not run".to_owned(),
-            })]),
-        }
-    })
-}
-
-fn check_on_this_thread(
     sources: &mut SourceMap,
     root: SourceId,
     loader: &dyn SourceLoader,
@@ -214,6 +194,20 @@ impl Modules {
 
     /// The models visible in `file`: its own and those it imports.
     fn models_of(
+        &mut self,
+        file: &ast::File,
+        sources: &mut SourceMap,
+        loader: &dyn SourceLoader,
+        stack: &mut Vec<SourceId>,
+        problems: &mut Vec<FrontendError>,
+        errors: &mut Vec<CheckError>,
+    ) -> Vec<DeclRef> {
+        crate::stack::guarded(|| {
+            self.models_of_unguarded(file, sources, loader, stack, problems, errors)
+        })
+    }
+
+    fn models_of_unguarded(
         &mut self,
         file: &ast::File,
         sources: &mut SourceMap,
@@ -499,13 +493,7 @@ pub fn summary(checked: &Checked, file: &str) -> String {
     out
 }
 
-/// A number with at most 6 significant digits and no trailing zeros.
+/// A number with at most 6 decimals and no trailing zeros.
 fn fmt_num(v: f64) -> String {
-    let s = format!("{:.6}", v);
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_owned()
-    } else {
-        s.to_owned()
-    }
+    crate::number::trimmed(v, 6)
 }

@@ -939,6 +939,10 @@ impl<'s> Printer<'s> {
 
     /// `e` on one line with minimal parentheses.
     fn expr(&self, e: &Expr) -> String {
+        crate::stack::guarded(|| self.expr_unguarded(e))
+    }
+
+    fn expr_unguarded(&self, e: &Expr) -> String {
         match &e.kind {
             ExprKind::Number {
                 value,

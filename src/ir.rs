@@ -28,6 +28,8 @@ pub struct Scenario {
     pub joints: usize,
     /// The reference trajectory x_r(t), one expression of `t` per joint (rad).
     pub reference: Vec<Expr>,
+    /// Where the reference's value was written.
+    pub reference_span: Span,
     /// The simulation settings.
     pub simulation: Simulation,
 }
@@ -111,6 +113,8 @@ pub struct Robot {
     /// The external disturbance torque w_i(t), one expression per joint;
     /// empty when none is given.
     pub disturbance: Vec<Expr>,
+    /// Where the disturbance's value was written, when one is given.
+    pub disturbance_span: Option<Span>,
 }
 
 /// One parameter's values for one robot, in SI units.
@@ -345,6 +349,10 @@ pub struct Env<'a> {
 /// parameter or joint to NaN. Recursion depth is bounded by the parser's
 /// expression depth limit.
 pub fn eval(expr: &ExprNode, env: &Env<'_>) -> f64 {
+    crate::stack::guarded(|| eval_unguarded(expr, env))
+}
+
+fn eval_unguarded(expr: &ExprNode, env: &Env<'_>) -> f64 {
     let get = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
     match expr {
         ExprNode::Const(c) => *c,
@@ -410,6 +418,10 @@ fn children(expr: &ExprNode) -> [Option<&Expr>; 2] {
 
 /// The depth of an expression's DAG (a leaf has depth 1).
 pub fn depth(expr: &Expr, memo: &mut Memo<usize>) -> usize {
+    crate::stack::guarded(|| depth_unguarded(expr, memo))
+}
+
+fn depth_unguarded(expr: &Expr, memo: &mut Memo<usize>) -> usize {
     memo.get_or(expr, |memo| {
         1 + children(expr)
             .into_iter()
@@ -422,6 +434,10 @@ pub fn depth(expr: &Expr, memo: &mut Memo<usize>) -> usize {
 
 /// True when `expr` mentions a joint velocity anywhere.
 pub fn mentions_rate(expr: &Expr, memo: &mut Memo<bool>) -> bool {
+    crate::stack::guarded(|| mentions_rate_unguarded(expr, memo))
+}
+
+fn mentions_rate_unguarded(expr: &Expr, memo: &mut Memo<bool>) -> bool {
     memo.get_or(expr, |memo| {
         matches!(**expr, ExprNode::JointRate(_))
             || children(expr)
@@ -433,6 +449,10 @@ pub fn mentions_rate(expr: &Expr, memo: &mut Memo<bool>) -> bool {
 
 /// [`eval`] with each shared node computed once.
 pub fn eval_memo(expr: &Expr, env: &Env<'_>, memo: &mut Memo<f64>) -> f64 {
+    crate::stack::guarded(|| eval_memo_unguarded(expr, env, memo))
+}
+
+fn eval_memo_unguarded(expr: &Expr, env: &Env<'_>, memo: &mut Memo<f64>) -> f64 {
     memo.get_or(expr, |memo| {
         let mut go = |e: &Expr| eval_memo(e, env, memo);
         match &**expr {

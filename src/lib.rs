@@ -19,7 +19,9 @@
 //! check consumes; [`units`] owns physical dimensions and the unit table.
 //! [`pipeline`] joins the stages after the check for the CLI's subcommands;
 //! [`diag`] renders every stage's diagnostics; [`lapack_provider`] supplies
-//! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust.
+//! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust;
+//! [`stack`] grows the stack on demand for the recursive walks; [`number`]
+//! formats numbers for every text output.
 //!
 //! The library does no I/O: files reach it through [`source::SourceLoader`],
 //! and only the binary's CLI module touches the file system, the terminal and
@@ -34,11 +36,13 @@ pub mod ir;
 pub mod lapack_provider;
 pub mod lmi;
 pub mod models;
+pub mod number;
 pub mod pipeline;
 pub mod polytope;
 pub mod simulate;
 pub mod source;
 pub mod span;
+pub mod stack;
 pub mod symbolic;
 pub mod syntax;
 pub mod units;

@@ -17,6 +17,7 @@ pub mod error;
 pub mod input;
 pub mod program;
 pub mod run;
+pub mod size;
 pub mod solution;
 pub mod solve;
 pub mod standard;
@@ -34,6 +35,7 @@ pub use program::{
     StageProgram, Unknown, UnknownKind,
 };
 pub use run::{build_program, certify_stage, dedup_plan, solve_all, solve_robot, SolveOptions};
+pub use size::{check_size, estimate, StageSize, MAX_SOLVE_BYTES};
 pub use solution::{
     solutions_json, solutions_text, Infeasibility, InstanceWeight, LmiCheck, RobotSolution,
     SolverRun, Source, Status, Suggestion,

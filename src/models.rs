@@ -12,13 +12,17 @@
 //! - [`network`]: the simulator's network, with the plant and the controller's
 //!   model compiled to evaluation tapes ([`CompiledManipulator`]), the
 //!   reference and its exact derivatives ([`CompiledReference`]) and the
-//!   disturbances ([`ExprDisturbance`]).
+//!   disturbances ([`ExprDisturbance`]);
+//! - [`check_signals`]: the reference and the disturbances are finite on
+//!   the simulation's grid.
 
 mod error;
+mod signals;
 #[cfg(test)]
 mod tests;
 
 pub use error::ModelError;
+pub use signals::{check_signals, MAX_SIGNAL_SAMPLES};
 
 use crate::ir::{self, ExprNode, Func};
 use crate::lmi::{RobotLmiInput, VertexInput};
@@ -135,6 +139,14 @@ struct Lowering {
 
 impl Lowering {
     fn lower(&mut self, pool: &mut ExprPool, expr: &ir::Expr) -> Result<ExprId, ModelError> {
+        crate::stack::guarded(|| self.lower_unguarded(pool, expr))
+    }
+
+    fn lower_unguarded(
+        &mut self,
+        pool: &mut ExprPool,
+        expr: &ir::Expr,
+    ) -> Result<ExprId, ModelError> {
         let key = Arc::as_ptr(expr);
         if let Some(id) = self.memo.get(&key) {
             return Ok(*id);
@@ -184,10 +196,7 @@ impl Lowering {
                         let (s, c) = (pool.sin(a), pool.cos(a));
                         pool.div(s, c)
                     }
-                    Func::Abs => {
-                        let square = pool.powi(a, 2);
-                        pool.sqrt(square)
-                    }
+                    Func::Abs => pool.abs(a),
                 }
             }
             ExprNode::Noise { .. } => return Err(ModelError::NoiseInModel),
@@ -326,7 +335,7 @@ fn describe_point(model: &ir::Model, params: &[f64], q: &[f64]) -> String {
         .params
         .iter()
         .zip(params)
-        .map(|(p, v)| format!("{} = {v:.4}", p.name))
+        .map(|(p, v)| format!("{} = {}", p.name, crate::number::fixed(*v, 4)))
         .collect();
     parts.extend(
         model
@@ -618,6 +627,10 @@ impl Disturbance for ExprDisturbance {
 /// Evaluates a disturbance expression at `t` (recursion bounded by the
 /// parser's expression depth limit).
 fn eval_with_noise(expr: &ExprNode, t: f64, robot: u32, joint: usize) -> f64 {
+    crate::stack::guarded(|| eval_with_noise_unguarded(expr, t, robot, joint))
+}
+
+fn eval_with_noise_unguarded(expr: &ExprNode, t: f64, robot: u32, joint: usize) -> f64 {
     let go = |e: &ExprNode| eval_with_noise(e, t, robot, joint);
     match expr {
         ExprNode::Noise { sigma, hold, seed } => {

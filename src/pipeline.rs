@@ -48,6 +48,7 @@ pub fn prepare(
             problems.extend(models::check_skew_symmetry(sym, model, first_user));
         }
     }
+    problems.extend(models::check_signals(&scenario));
     for (i, robot) in scenario.robots.iter().enumerate() {
         let (sym, model) = (&symbolic[robot.model], &scenario.models[robot.model]);
         problems.extend(models::check_robot(sym, model, robot));

@@ -145,6 +145,10 @@ pub(super) struct Checker<'e> {
 impl Checker<'_> {
     /// Checks an expression.
     pub fn value(&mut self, expr: &ast::Expr, scope: &Scope) -> Option<Value> {
+        crate::stack::guarded(|| self.value_unguarded(expr, scope))
+    }
+
+    fn value_unguarded(&mut self, expr: &ast::Expr, scope: &Scope) -> Option<Value> {
         let span = expr.span;
         match &expr.kind {
             ExprKind::Number {

@@ -197,6 +197,7 @@ pub(super) fn check_scenario(
         time: true,
         ..Scope::default()
     };
+    let reference_span = reference.map_or(decl.name.span, |(value, _)| value.span);
     let reference = match reference {
         Some((value, _)) if n > 0 => {
             let mut checker = Checker { errors };
@@ -223,13 +224,13 @@ pub(super) fn check_scenario(
         noise: true,
         ..Scope::default()
     };
-    let mut disturbance_of: BTreeMap<String, (Vec<Expr>, Span)> = BTreeMap::new();
+    let mut disturbance_of: BTreeMap<String, (Vec<Expr>, Span, Span)> = BTreeMap::new();
     for (robot, value) in disturbances {
         if !robot_spans.contains_key(robot.name.as_str()) {
             errors.push(unknown_robot(robot, &names));
             continue;
         }
-        if let Some((_, first)) = disturbance_of.get(&robot.name) {
+        if let Some((_, first, _)) = disturbance_of.get(&robot.name) {
             errors.push(CheckError::Duplicate {
                 span: robot.span,
                 first: *first,
@@ -248,7 +249,11 @@ pub(super) fn check_scenario(
         {
             disturbance_of.insert(
                 robot.name.clone(),
-                (entries.into_iter().map(|t| t.expr).collect(), robot.span),
+                (
+                    entries.into_iter().map(|t| t.expr).collect(),
+                    robot.span,
+                    value.span,
+                ),
             );
         }
     }
@@ -300,6 +305,7 @@ pub(super) fn check_scenario(
     let mut out_robots = Vec::with_capacity(robots.len());
     for ((robot, parts), controller) in robots_decl.iter().zip(robots).zip(controllers) {
         let (parts, model) = parts?;
+        let disturbance = disturbance_of.remove(&robot.name.name);
         out_robots.push(ir::Robot {
             name: robot.name.name.clone(),
             span: robot.name.span,
@@ -309,10 +315,8 @@ pub(super) fn check_scenario(
             x0: parts.x0,
             dx0: parts.dx0,
             controller: controller?,
-            disturbance: disturbance_of
-                .remove(&robot.name.name)
-                .map(|(d, _)| d)
-                .unwrap_or_default(),
+            disturbance_span: disturbance.as_ref().map(|(_, _, span)| *span),
+            disturbance: disturbance.map(|(d, _, _)| d).unwrap_or_default(),
         });
     }
     Some(ir::Scenario {
@@ -323,6 +327,7 @@ pub(super) fn check_scenario(
         graph: graph?,
         joints: n,
         reference: reference?,
+        reference_span,
         simulation: simulation?,
     })
 }

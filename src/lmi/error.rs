@@ -100,4 +100,33 @@ pub enum LmiError {
         /// What was found.
         found: String,
     },
+    /// The solve would need more memory than syncc allows (see
+    /// `lmi::size`).
+    #[error("robot `{robot}`: the LMIs of stage {stage} are too large to solve: LMI ({eq}) has order {order} (degree {degree}, {joints} joints), {variables} unknowns and {rows} scalar rows; the solver would need about {estimated}, above the limit of {limit}")]
+    #[diagnostic(
+        code(sync::lmi::too_large),
+        help("give the robot fewer neighbours (a `ring` or `path` graph instead of `complete`), or fewer joints; see docs/lmi-format.md, \"Problem size\"")
+    )]
+    TooLarge {
+        /// Robot name.
+        robot: String,
+        /// Stage number (1 or 2).
+        stage: u8,
+        /// The equation of the largest LMI.
+        eq: &'static str,
+        /// Its order (matrix size).
+        order: usize,
+        /// The robot's degree in the graph.
+        degree: usize,
+        /// Joints per robot.
+        joints: usize,
+        /// Scalar unknowns of the stage.
+        variables: usize,
+        /// Scalar rows of the stage's cones.
+        rows: usize,
+        /// The estimated memory, formatted.
+        estimated: String,
+        /// The limit, formatted.
+        limit: String,
+    },
 }

@@ -272,6 +272,17 @@ fn symmetrise(m: DMatrix<f64>) -> DMatrix<f64> {
     (&m + m.transpose()) * 0.5
 }
 
+/// The order of LMI (18) for `n` joints: three blocks of `n`.
+pub fn e18_order(n: usize) -> usize {
+    3 * n
+}
+
+/// The order of LMI (19) for `n` joints and `degree` neighbours: one block
+/// of `n` per neighbour and one more.
+pub fn e19_order(n: usize, degree: usize) -> usize {
+    degree.saturating_add(1).saturating_mul(n)
+}
+
 /// Stage 1 (unknown H): (18) once and (20) at every vertex. `slack` adds the
 /// unknown `t` (coefficient `+I` in `<=` LMIs, `-I` in `>=` LMIs).
 /// Validates the input first.
@@ -502,7 +513,7 @@ pub fn build_stage2(
     };
     let eps = input.margin;
     let id = DMatrix::<f64>::identity(n, n);
-    let size = (nn + 1) * n;
+    let size = e19_order(n, nn);
 
     // (19) with S = H1'H2 + (H1'H2)' - H1'J Ks - (H1'J Ks)' - H Ks - (H Ks)',
     // T = H2 - J Ks: [ I_N (x) S , 1_N (x) T' ; 1_N' (x) T , -I ] <= 0.

@@ -309,6 +309,7 @@ fn sync_gain(robot: &str, ks: &DMatrix<f64>) -> Result<f64, LmiError> {
 /// Solve (or verify) one robot: both stages, the certificate and the verdict.
 pub fn solve_robot(input: &RobotLmiInput, opts: SolveOptions) -> Result<RobotSolution, LmiError> {
     input.validate()?;
+    super::size::check_size(input)?;
     let n = input.n;
     let mut runs = Vec::new();
     let mut iterations = 0u32;
@@ -510,6 +511,29 @@ fn rename_err(e: LmiError, name: &str) -> LmiError {
             message,
         },
         LmiError::Eigen { label, .. } => LmiError::Eigen { robot: name, label },
+        LmiError::TooLarge {
+            stage,
+            eq,
+            order,
+            degree,
+            joints,
+            variables,
+            rows,
+            estimated,
+            limit,
+            ..
+        } => LmiError::TooLarge {
+            robot: name,
+            stage,
+            eq,
+            order,
+            degree,
+            joints,
+            variables,
+            rows,
+            estimated,
+            limit,
+        },
         other => other,
     }
 }

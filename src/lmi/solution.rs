@@ -146,7 +146,10 @@ impl Suggestion {
                 "lower the margin below {best_margin:.3e} (the LMIs hold strictly, but not with this margin)"
             ),
             Suggestion::RaiseGamma { gamma } => {
-                format!("raise gamma above {gamma:.6} (or increase K)")
+                format!(
+                    "raise gamma above {} (or increase K)",
+                    crate::number::fixed(*gamma, 6)
+                )
             }
             Suggestion::NarrowIntervals { vertices } => {
                 let v: Vec<String> = vertices.iter().map(|v| v.to_string()).collect();
@@ -263,11 +266,11 @@ impl RobotSolution {
         let _ = writeln!(o, "robot {}: {}", self.name, self.status.name());
         let _ = writeln!(
             o,
-            "  objective: {}   margin: {:.3e}   degree: {}   gamma: {:.6}",
+            "  objective: {}   margin: {:.3e}   degree: {}   gamma: {}",
             self.objective.name(),
             self.margin,
             self.degree,
-            self.gamma
+            crate::number::fixed(self.gamma, 6)
         );
         let src = |s: Source| match s {
             Source::Synthesised => "synthesised",
@@ -356,14 +359,15 @@ impl RobotSolution {
                 let atoms: Vec<String> = w
                     .atom_values
                     .iter()
-                    .map(|(a, v)| format!("{a}={v:.4}"))
+                    .map(|(a, v)| format!("{a}={}", crate::number::fixed(*v, 4)))
                     .collect();
                 let atoms = if atoms.is_empty() {
                     String::new()
                 } else {
                     format!("  {}", atoms.join(" "))
                 };
-                let _ = writeln!(o, "      {what:<16} {:.3}{atoms}", w.share);
+                let share = crate::number::fixed(w.share, 3);
+                let _ = writeln!(o, "      {what:<16} {share}{atoms}");
             }
             let _ = writeln!(o, "    suggestion: {}", inf.suggestion.advice());
         }

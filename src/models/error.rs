@@ -96,6 +96,44 @@ pub enum ModelError {
         /// What failed.
         detail: String,
     },
+    /// The reference or one of its derivatives is NaN or infinite.
+    #[error("the reference is not finite at t = {time} s: expected a finite {quantity} of joint {joint}, found {value}")]
+    #[diagnostic(
+        code(sync::model::reference_not_finite),
+        help("the simulation needs the reference's value, velocity and acceleration at every time; avoid poles (`tan`, division by zero) and infinite slopes (`sqrt` at 0) on the simulated interval (see docs/language.md, \"Derivatives\")")
+    )]
+    ReferenceNotFinite {
+        /// The reference's value.
+        #[label("the {quantity} of joint {joint} is {value} at t = {time} s")]
+        span: Span,
+        /// Time (s).
+        time: f64,
+        /// Joint, 1-based.
+        joint: usize,
+        /// `angle`, `velocity` or `acceleration`.
+        quantity: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A robot's disturbance torque is NaN or infinite.
+    #[error("the disturbance of robot `{robot}` is not finite at t = {time} s: expected a finite torque on joint {joint}, found {value}")]
+    #[diagnostic(
+        code(sync::model::disturbance_not_finite),
+        help("give a disturbance with a finite value on the simulated interval; avoid poles such as a division by zero")
+    )]
+    DisturbanceNotFinite {
+        /// The disturbance's value.
+        #[label("joint {joint}'s torque is {value} at t = {time} s")]
+        span: Span,
+        /// The robot's name.
+        robot: String,
+        /// Time (s).
+        time: f64,
+        /// Joint, 1-based.
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
     /// `noise(...)` reached a model (the checker forbids this).
     #[error("internal error: noise in a model expression")]
     #[diagnostic(
@@ -112,7 +150,9 @@ impl ModelError {
             ModelError::SkewSymmetry { span, .. }
             | ModelError::NotPositiveDefinite { span, .. }
             | ModelError::PositiveDefiniteUnproved { span, .. }
-            | ModelError::Polytope { span, .. } => Some(*span),
+            | ModelError::Polytope { span, .. }
+            | ModelError::ReferenceNotFinite { span, .. }
+            | ModelError::DisturbanceNotFinite { span, .. } => Some(*span),
             ModelError::Symbolic { .. } | ModelError::NoiseInModel => None,
         }
     }

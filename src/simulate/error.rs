@@ -9,7 +9,7 @@ pub enum SimulateError {
     )]
     #[diagnostic(
         code(sync::simulate::diverged),
-        help("reduce the step size, check the gains and models, or raise the divergence bound")
+        help("write a smaller `step` (or `method = dopri5`) in the `simulate` block, and check the robot's gains, models and initial state")
     )]
     Diverged {
         /// Robot name.
@@ -24,10 +24,10 @@ pub enum SimulateError {
         bound: f64,
     },
     /// The adaptive integrator needed a step below its minimum.
-    #[error("step size too small at t = {time:.6} s: expected a step >= {min_step:e} s, found {step:e} s")]
+    #[error("the step size fell below {min_step:e} s at t = {time:.6} s: expected a step >= {min_step:e} s, found {step:e} s")]
     #[diagnostic(
         code(sync::simulate::step_too_small),
-        help("loosen rtol/atol, lower the minimum step, or check the system for a singularity")
+        help("loosen `rtol`/`atol` in the `simulate` block, or check the models and gains for a singularity or a divergence near this time")
     )]
     StepTooSmall {
         /// Time reached (s).
@@ -41,13 +41,45 @@ pub enum SimulateError {
     #[error("too many steps at t = {time:.6} s: expected at most {max_steps} steps")]
     #[diagnostic(
         code(sync::simulate::too_many_steps),
-        help("loosen rtol/atol or raise the step budget")
+        help("loosen `rtol`/`atol` in the `simulate` block, or use `method = rk4` with a fixed `step`")
     )]
     TooManySteps {
         /// Time reached (s).
         time: f64,
         /// The budget.
         max_steps: usize,
+    },
+    /// The reference or one of its derivatives is NaN or infinite.
+    #[error("the reference is not finite at t = {time:.6} s: expected a finite {quantity} of joint {joint}, found {value}")]
+    #[diagnostic(
+        code(sync::simulate::reference_not_finite),
+        help("give a reference with a finite value, velocity and acceleration at every time (see docs/language.md on derivatives of `sqrt`, `tan` and powers)")
+    )]
+    ReferenceNotFinite {
+        /// Time (s).
+        time: f64,
+        /// Joint, 1-based.
+        joint: usize,
+        /// `angle`, `velocity` or `acceleration`.
+        quantity: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A robot's disturbance torque is NaN or infinite.
+    #[error("the disturbance of robot {robot} is not finite at t = {time:.6} s: expected a finite torque on joint {joint}, found {value}")]
+    #[diagnostic(
+        code(sync::simulate::disturbance_not_finite),
+        help("give a disturbance with a finite value at every time")
+    )]
+    DisturbanceNotFinite {
+        /// Robot name.
+        robot: String,
+        /// Time (s).
+        time: f64,
+        /// Joint, 1-based.
+        joint: usize,
+        /// The value.
+        value: f64,
     },
     /// The plant's inertia matrix could not be factorised.
     #[error("inertia of robot {robot} is not positive definite at t = {time:.6} s")]

@@ -301,6 +301,20 @@ impl<'a> ClosedLoop<'a> {
         self.net
             .reference
             .eval(t, &mut self.xr, &mut self.dxr, &mut self.ddxr);
+        for (quantity, values) in [
+            ("angle", &self.xr),
+            ("velocity", &self.dxr),
+            ("acceleration", &self.ddxr),
+        ] {
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                return Err(SimulateError::ReferenceNotFinite {
+                    time: t,
+                    joint: k + 1,
+                    quantity,
+                    value: values[k],
+                });
+            }
+        }
         // Pass 1: errors (eq. 3) and the auxiliary q, q'.
         for (i, (w, r)) in self.work.iter_mut().zip(&self.net.robots).enumerate() {
             let o = 2 * n * i;
@@ -348,6 +362,14 @@ impl<'a> ClosedLoop<'a> {
             match &r.disturbance {
                 Some(d) => d.eval(t, w.w.as_mut_slice()),
                 None => w.w.fill(0.0),
+            }
+            if let Some(k) = w.w.iter().position(|v| !v.is_finite()) {
+                return Err(SimulateError::DisturbanceNotFinite {
+                    robot: r.name.clone(),
+                    time: t,
+                    joint: k + 1,
+                    value: w.w[k],
+                });
             }
             if outputs {
                 // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)

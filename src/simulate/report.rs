@@ -1,6 +1,7 @@
 //! The side-by-side result of the two closed loops ([`Comparison`]): JSON
 //! through serde and a fixed-format text table like the paper's Table 2.
 
+use crate::number::fixed;
 use std::fmt::Write;
 
 use super::metrics::{RobotMetrics, RunMetrics};
@@ -105,8 +106,10 @@ impl Comparison {
         let mut s = String::new();
         let _ = write!(
             s,
-            "method {}  dt {:.3e} s  duration {:.3} s",
-            self.method, self.dt, self.duration
+            "method {}  dt {:.3e} s  duration {} s",
+            self.method,
+            self.dt,
+            fixed(self.duration, 3)
         );
         if let (Some(r), Some(a)) = (self.rtol, self.atol) {
             let _ = write!(s, "  rtol {r:.1e}  atol {a:.1e}");
@@ -122,8 +125,9 @@ impl Comparison {
             .max(5);
         let _ = writeln!(
             s,
-            "\nMSE of e_i - e_j ((rad/s)^2); transient: last exit from |e_i - e_j| <= max({:.3} |e_i(0) - e_j(0)|, {:.3} rad/s)",
-            self.transient.relative, self.transient.absolute
+            "\nMSE of e_i - e_j ((rad/s)^2); transient: last exit from |e_i - e_j| <= max({} |e_i(0) - e_j(0)|, {} rad/s)",
+            fixed(self.transient.relative, 3),
+            fixed(self.transient.absolute, 3)
         );
         let _ = writeln!(
             s,
@@ -140,13 +144,13 @@ impl Comparison {
             let label = format!("{}-{}", p.a, p.b);
             let _ = writeln!(
                 s,
-                "{:<w$}  {:>14.4}  {:>14.4}  {:>11}  {:>8.3}  {:>13}  {:>13}",
+                "{:<w$}  {:>14}  {:>14}  {:>11}  {:>8}  {:>13}  {:>13}",
                 label,
-                p.mse_tracking_only,
-                p.mse_sync,
+                fixed(p.mse_tracking_only, 4),
+                fixed(p.mse_sync, 4),
                 p.improvement
                     .map_or("-".to_string(), |v| format!("{:.2}%", 100.0 * v)),
-                p.transient_band,
+                fixed(p.transient_band, 3),
                 fmt_opt(p.transient_tracking_only),
                 fmt_opt(p.transient_sync),
             );
@@ -170,19 +174,19 @@ impl Comparison {
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
-    v.map_or("unsettled".to_string(), |v| format!("{v:.3}"))
+    v.map_or("unsettled".to_string(), |v| fixed(v, 3))
 }
 
 fn robot_row(s: &mut String, w: usize, label: &str, r: &RobotMetrics) {
     let _ = writeln!(
         s,
-        "{:<w$}  {:<13}  {:>12.6}  {:>12.6}  {:>12.4e}  {:>12}  {:>8.4}",
+        "{:<w$}  {:<13}  {:>12}  {:>12}  {:>12.4e}  {:>12}  {:>8}",
         r.name,
         label,
-        r.max_tracking_error,
-        r.final_tracking_error,
+        fixed(r.max_tracking_error, 6),
+        fixed(r.final_tracking_error, 6),
         r.effort,
         r.ratio.map_or("-".to_string(), |v| format!("{v:.4e}")),
-        r.gamma_sq
+        fixed(r.gamma_sq, 4)
     );
 }

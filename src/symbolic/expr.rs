@@ -70,6 +70,10 @@ pub enum Node {
     Exp(ExprId),
     /// `ln a` (natural logarithm).
     Ln(ExprId),
+    /// `|a|`; its derivative is `sign(a) a'`, 0 at the kink.
+    Abs(ExprId),
+    /// `sign a`: -1, 0 or 1 (0 at 0); its derivative is 0 everywhere.
+    Sign(ExprId),
 }
 
 /// Hash key of a node: like [`Node`] but with constants as normalised bits.
@@ -90,6 +94,8 @@ enum Key {
     Sqrt(u32),
     Exp(u32),
     Ln(u32),
+    Abs(u32),
+    Sign(u32),
 }
 
 fn const_bits(c: f64) -> u64 {
@@ -119,6 +125,8 @@ fn key_of(n: &Node) -> Key {
         Node::Sqrt(a) => Key::Sqrt(a.0),
         Node::Exp(a) => Key::Exp(a.0),
         Node::Ln(a) => Key::Ln(a.0),
+        Node::Abs(a) => Key::Abs(a.0),
+        Node::Sign(a) => Key::Sign(a.0),
     }
 }
 
@@ -575,6 +583,29 @@ impl ExprPool {
         }
     }
 
+    /// `|a|`; `|c x| = |c| |x|` and `||x|| = |x|`.
+    pub fn abs(&mut self, a: ExprId) -> ExprId {
+        let (c, r) = self.split_coef(a);
+        match r {
+            None => self.constant(c.abs()),
+            Some(x) => {
+                let abs_x = match self.node(x) {
+                    Node::Abs(_) => x,
+                    _ => self.intern(Node::Abs(x)),
+                };
+                self.scale(c.abs(), Some(abs_x))
+            }
+        }
+    }
+
+    /// `sign a` (-1, 0 or 1; see [`sign`]).
+    pub fn sign(&mut self, a: ExprId) -> ExprId {
+        match self.as_const(a) {
+            Some(c) => self.constant(sign(c)),
+            None => self.intern(Node::Sign(a)),
+        }
+    }
+
     /// Sum of many terms (0 for none).
     pub fn sum<I: IntoIterator<Item = ExprId>>(&mut self, terms: I) -> ExprId {
         let mut acc = self.zero();
@@ -605,7 +636,9 @@ impl ExprPool {
             | Node::Cos(a)
             | Node::Sqrt(a)
             | Node::Exp(a)
-            | Node::Ln(a) => vec![a],
+            | Node::Ln(a)
+            | Node::Abs(a)
+            | Node::Sign(a) => vec![a],
         }
     }
 
@@ -673,6 +706,8 @@ impl ExprPool {
                 Node::Sqrt(a) => g(a).sqrt(),
                 Node::Exp(a) => g(a).exp(),
                 Node::Ln(a) => g(a).ln(),
+                Node::Abs(a) => g(a).abs(),
+                Node::Sign(a) => sign(g(a)),
             };
             vals.insert(id, v);
         }
@@ -706,6 +741,8 @@ impl ExprPool {
                 Node::Sqrt(a) => self.sqrt(m(a, &memo)),
                 Node::Exp(a) => self.exp(m(a, &memo)),
                 Node::Ln(a) => self.ln(m(a, &memo)),
+                Node::Abs(a) => self.abs(m(a, &memo)),
+                Node::Sign(a) => self.sign(m(a, &memo)),
             };
             memo.insert(id, new);
         }
@@ -763,6 +800,15 @@ impl ExprPool {
                     let kp = self.mul(k, p);
                     self.mul(kp, da)
                 }
+                Node::Powf(a, b) if self.as_const(b).is_some() => {
+                    // d(a^k) = k a^(k-1) a' for a constant k: finite at
+                    // a = 0 when k >= 1, where the general form is 0 * inf.
+                    let k = self.as_const(b).unwrap_or(1.0);
+                    let km1 = self.constant(k - 1.0);
+                    let p = self.powf(a, km1);
+                    let kp = self.scale(k, Some(p));
+                    self.mul(kp, g(a, &d))
+                }
                 Node::Powf(a, b) => {
                     // d(a^b) = a^b (b' ln a + b a'/a)
                     let (da, db) = (g(a, &d), g(b, &d));
@@ -789,6 +835,15 @@ impl ExprPool {
                 }
                 Node::Exp(a) => self.mul(id, g(a, &d)),
                 Node::Ln(a) => self.div(g(a, &d), a),
+                // One-sided derivatives differ at the kink; 0 there (the
+                // mean of the two), so that a reference such as
+                // `abs(t / 1 s - 0.5)` has a defined velocity at t = 0.5 s.
+                Node::Abs(a) => {
+                    let s = self.sign(a);
+                    self.mul(s, g(a, &d))
+                }
+                // A step: 0 away from 0, and defined as 0 at 0 too.
+                Node::Sign(_) => zero,
             };
             d.insert(id, r);
         }
@@ -805,6 +860,10 @@ impl ExprPool {
     }
 
     fn fmt_expr(&self, e: ExprId, prec: u8, out: &mut String) {
+        crate::stack::guarded(|| self.fmt_expr_unguarded(e, prec, out))
+    }
+
+    fn fmt_expr_unguarded(&self, e: ExprId, prec: u8, out: &mut String) {
         // precedence: 1 = sum, 2 = product, 3 = power/unary
         let my = match self.node(e) {
             Node::Add(..) => 1,
@@ -875,6 +934,8 @@ impl ExprPool {
             Node::Sqrt(a) => self.fmt_call("sqrt", a, out),
             Node::Exp(a) => self.fmt_call("exp", a, out),
             Node::Ln(a) => self.fmt_call("ln", a, out),
+            Node::Abs(a) => self.fmt_call("abs", a, out),
+            Node::Sign(a) => self.fmt_call("sign", a, out),
         }
         if paren {
             out.push(')');
@@ -886,5 +947,17 @@ impl ExprPool {
         out.push('(');
         self.fmt_expr(a, 0, out);
         out.push(')');
+    }
+}
+
+/// The sign of `x`: -1, 0 or 1, with `sign(0) = sign(-0) = 0` (unlike
+/// [`f64::signum`]) and NaN for NaN.
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x * 0.0
     }
 }

@@ -161,6 +161,18 @@ impl Interval {
         Ok(Interval::new(self.lo.sqrt(), self.hi.sqrt()))
     }
 
+    /// Absolute value: the interval itself when non-negative, mirrored
+    /// when non-positive, else `[0, max(-lo, hi)]`.
+    pub fn abs(self) -> Interval {
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            Interval::new(-self.hi, -self.lo)
+        } else {
+            Interval::new(0.0, (-self.lo).max(self.hi))
+        }
+    }
+
     /// Exponential (monotone).
     pub fn exp(self) -> Interval {
         Interval::new(self.lo.exp(), self.hi.exp())
@@ -265,6 +277,11 @@ impl ExprPool {
                 Node::Sqrt(a) => g(a).sqrt()?,
                 Node::Exp(a) => g(a).exp(),
                 Node::Ln(a) => g(a).ln()?,
+                Node::Abs(a) => g(a).abs(),
+                Node::Sign(a) => {
+                    let x = g(a);
+                    Interval::new(super::expr::sign(x.lo), super::expr::sign(x.hi))
+                }
             };
             if v.lo.is_nan() || v.hi.is_nan() {
                 return Err(SymbolicError::Unbounded { lo: v.lo, hi: v.hi });

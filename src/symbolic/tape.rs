@@ -38,6 +38,10 @@ pub enum Instr {
     Exp(u32, u32),
     /// `r[d] = ln r[a]`
     Ln(u32, u32),
+    /// `r[d] = |r[a]|`
+    Abs(u32, u32),
+    /// `r[d] = sign r[a]` (0 at 0)
+    Sign(u32, u32),
 }
 
 /// A compiled evaluation tape for a list of outputs.
@@ -241,6 +245,8 @@ impl Tape {
                 Node::Sqrt(_) => Instr::Sqrt(d, ops[0]),
                 Node::Exp(_) => Instr::Exp(d, ops[0]),
                 Node::Ln(_) => Instr::Ln(d, ops[0]),
+                Node::Abs(_) => Instr::Abs(d, ops[0]),
+                Node::Sign(_) => Instr::Sign(d, ops[0]),
                 Node::Const(_) | Node::Param(_) | Node::Q(_) | Node::Dq(_) | Node::Time => continue,
             };
             instrs.push(ins);
@@ -355,6 +361,8 @@ impl Tape {
                 Instr::Sqrt(d, a) => r[d as usize] = r[a as usize].sqrt(),
                 Instr::Exp(d, a) => r[d as usize] = r[a as usize].exp(),
                 Instr::Ln(d, a) => r[d as usize] = r[a as usize].ln(),
+                Instr::Abs(d, a) => r[d as usize] = r[a as usize].abs(),
+                Instr::Sign(d, a) => r[d as usize] = super::expr::sign(r[a as usize]),
             }
         }
         for (o, &reg) in outputs.iter_mut().zip(&self.outputs) {

@@ -430,6 +430,10 @@ impl Lower {
     /// Lowers an expression and returns its tree depth, refusing trees deeper
     /// than [`MAX_EXPR_DEPTH`] so that every later recursive walk is bounded.
     fn expr_with_depth(&self, pair: Pair<'_, Rule>) -> Result<(Expr, usize)> {
+        crate::stack::guarded(|| self.expr_with_depth_unguarded(pair))
+    }
+
+    fn expr_with_depth_unguarded(&self, pair: Pair<'_, Rule>) -> Result<(Expr, usize)> {
         let span = self.span(&pair);
         // Prefix and right-associative operators make the Pratt parser
         // recurse once per operator; bound them before it runs.

@@ -1,0 +1,79 @@
+//! Number formatting shared by the text outputs (reports, tables,
+//! diagnostics): fixed decimals for ordinary magnitudes, and exponent
+//! notation where fixed decimals would mislead — a nonzero number that
+//! would print as `0.0000`, or a huge one spelled out digit by digit.
+
+/// Magnitudes at or above this print in exponent notation.
+const HUGE: f64 = 1e12;
+
+/// True when `v` is too small (nonzero, below `10^-decimals` in magnitude)
+/// or too large for `decimals` fixed decimals to show it faithfully.
+fn needs_exponent(v: f64, decimals: usize) -> bool {
+    let a = v.abs();
+    let tiny = 10f64.powi(-(decimals.min(300) as i32));
+    a.is_finite() && a != 0.0 && (a < tiny || a >= HUGE)
+}
+
+/// `v` with `decimals` decimals, as `{:.decimals$}` prints it, or as
+/// `{:.decimals$e}` when fixed decimals would hide it (`1e-200` is
+/// `1.0000e-200`, not `0.0000`).
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if needs_exponent(v, decimals) {
+        format!("{v:.decimals$e}")
+    } else {
+        format!("{v:.decimals$}")
+    }
+}
+
+/// `v` with at most `decimals` decimals and no trailing zeros (`0.5`, `4`,
+/// `-0` as `0`), or in the shortest exponent notation (`1e-200`) when fixed
+/// decimals would hide it.
+pub fn trimmed(v: f64, decimals: usize) -> String {
+    if needs_exponent(v, decimals) {
+        return format!("{v:e}");
+    }
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" {
+        "0".to_owned()
+    } else {
+        s.to_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ordinary_values_print_with_fixed_decimals() {
+        assert_eq!(fixed(0.1234, 4), "0.1234");
+        assert_eq!(fixed(12.0, 4), "12.0000");
+        assert_eq!(fixed(0.0, 4), "0.0000");
+        assert_eq!(fixed(-3.5, 2), "-3.50");
+        assert_eq!(fixed(f64::NAN, 4), "NaN");
+        assert_eq!(trimmed(0.5, 6), "0.5");
+        assert_eq!(trimmed(4.0, 6), "4");
+        assert_eq!(trimmed(-0.0, 6), "0");
+        assert_eq!(trimmed(1234.5678, 3), "1234.568");
+    }
+
+    #[test]
+    fn tiny_nonzero_values_print_in_exponent_notation() {
+        assert_eq!(fixed(1e-200, 4), "1.0000e-200");
+        assert_eq!(fixed(-2.5e-7, 4), "-2.5000e-7");
+        assert_eq!(trimmed(1e-200, 6), "1e-200");
+        assert_eq!(trimmed(3e-9, 6), "3e-9");
+    }
+
+    #[test]
+    fn huge_values_print_in_exponent_notation() {
+        assert_eq!(fixed(1e308, 4), "1.0000e308");
+        assert_eq!(trimmed(2.5e15, 6), "2.5e15");
+        assert_eq!(fixed(999_999_999_999.0, 1), "999999999999.0");
+    }
+}
