@@ -9,6 +9,7 @@
 
 pub mod error;
 mod expr;
+pub mod limits;
 use crate::ir;
 mod model;
 mod scenario;

@@ -34,6 +34,12 @@ const PEST_CALL_LIMIT: usize = 50_000_000;
 
 /// Parses one file into its AST, or returns the syntax error that stopped it.
 pub fn parse(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
+    // pest's generated parser recurses once per rule, up to `MAX_NESTING`
+    // bracket levels deep.
+    crate::stack::guarded(|| parse_unguarded(source, text))
+}
+
+fn parse_unguarded(source: SourceId, text: &str) -> Result<ast::File, SyntaxError> {
     if text.len() > MAX_SOURCE_BYTES {
         return Err(SyntaxError::TooLarge {
             span: Span::file_start(source),

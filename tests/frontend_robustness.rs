@@ -1272,7 +1272,7 @@ fn ten_thousand_operator_chains_are_too_deep() {
 
 /// Every level of bracket nesting may hold up to `MAX_NESTING` operators
 /// that make the lowering recurse, so the Pratt recursion can reach
-/// `MAX_NESTING²` frames; the front end runs on its own large stack, so this
+/// `MAX_NESTING²` frames; the front end grows its stack on demand, so this
 /// is clean even when the caller's thread is small. (Found here: 60 levels of
 /// 12 `2^` used to overflow a 2 MiB stack.)
 #[test]
@@ -1866,7 +1866,8 @@ fn any_render_width_renders() {
 
 /// The deepest expression trees the lowering accepts (512 levels) are safe
 /// for the checker when the caller's stack is small: the front end runs on
-/// its own large stack. (Found here: 500 terms overflowed a 2 MiB stack.)
+/// a stack that grows on demand. (Found here: 500 terms overflowed a 2 MiB
+/// stack.)
 #[test]
 fn deepest_accepted_sums_check_on_a_small_stack() {
     for terms in [100, 400, 500, 511] {

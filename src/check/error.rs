@@ -687,7 +687,7 @@ pub enum CheckError {
         value: f64,
     },
     /// A joint's initial angle lies outside its declared limits.
-    #[error("initial angle of `{joint}` ({value:.4} rad) lies outside its limits [{lo:.4}, {hi:.4}] rad")]
+    #[error("initial angle of `{joint}` ({value} {unit}) lies outside its limits [{lo}, {hi}] {unit}")]
     #[diagnostic(
         code(sync::check::initial_outside_limits),
         severity(Warning),
@@ -699,12 +699,14 @@ pub enum CheckError {
         span: Span,
         /// The joint.
         joint: String,
-        /// The angle.
-        value: f64,
-        /// Lower limit.
-        lo: f64,
-        /// Upper limit.
-        hi: f64,
+        /// The angle, in `unit`, formatted.
+        value: String,
+        /// Lower limit, in `unit`, formatted.
+        lo: String,
+        /// Upper limit, in `unit`, formatted.
+        hi: String,
+        /// The unit the limits were written in (`rad` when none).
+        unit: String,
     },
 
     // -------------------------------------------------------- controller --
@@ -882,6 +884,100 @@ pub enum CheckError {
         /// The duration (s).
         duration: f64,
     },
+
+    // ------------------------------------------------------------ limits --
+    /// A declared name is longer than `check::limits::MAX_NAME_LEN`.
+    #[error("expected a {what} name of at most {limit} characters, found one of {length}")]
+    #[diagnostic(
+        code(sync::check::name_too_long),
+        help("shorten the name: syncc writes names into file names (the report folder, `<robot>.stage1.dat-s`), which file systems limit to 255 bytes")
+    )]
+    NameTooLong {
+        /// The name.
+        #[label("{length} characters")]
+        span: Span,
+        /// What it names (`robot`, `model`, ...).
+        what: &'static str,
+        /// Its length in characters.
+        length: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// A number lies outside the plausible range of its kind.
+    #[error("implausible {what}: expected a value {range}, found {found}")]
+    #[diagnostic(
+        code(sync::check::implausible),
+        help("no manipulator scenario has such a value, and it would overflow or underflow the solver's double precision; check its unit (see docs/language.md, \"Limits\")")
+    )]
+    Implausible {
+        /// The value.
+        #[label("outside the plausible range")]
+        span: Span,
+        /// What it is (`` `m` ``, `the initial angle`).
+        what: String,
+        /// The plausible range, in words.
+        range: String,
+        /// The value with its SI unit.
+        found: String,
+    },
+    /// The simulation would take more steps than syncc runs.
+    #[error("the simulation would take {steps} steps (duration / step): expected at most {limit}")]
+    #[diagnostic(
+        code(sync::check::too_many_steps),
+        help("shorten `duration` or write a larger `step`; see docs/language.md, \"Limits\"")
+    )]
+    TooManySteps {
+        /// The `simulate` block.
+        #[label("{steps} steps")]
+        span: Span,
+        /// The step count, formatted.
+        steps: String,
+        /// The limit, formatted.
+        limit: String,
+    },
+    /// The simulation is long enough to take a noticeable time.
+    #[error("the simulation takes {steps} steps (duration / step), more than {threshold}: expect a long run")]
+    #[diagnostic(
+        code(sync::check::many_steps),
+        severity(Warning),
+        help("shorten `duration` or write a larger `step` if the run is only a check")
+    )]
+    ManySteps {
+        /// The `simulate` block.
+        #[label("{steps} steps")]
+        span: Span,
+        /// The step count, formatted.
+        steps: String,
+        /// The threshold, formatted.
+        threshold: String,
+    },
+    /// A noise seed is not a whole number from 0 to 2^53 - 1.
+    #[error("expected a whole-number seed from 0 to 2^53 - 1 (9007199254740991), found {found}")]
+    #[diagnostic(
+        code(sync::check::bad_seed),
+        help("write a whole number such as `seed: 7`; seeds of 2^53 or more cannot be read exactly")
+    )]
+    BadSeed {
+        /// The seed.
+        #[label("not a seed")]
+        span: Span,
+        /// What it is, in words.
+        found: String,
+    },
+    /// A setting that must not be negative is.
+    #[error("expected `{name}` >= 0, found {value}")]
+    #[diagnostic(code(sync::check::negative), help("{help}"))]
+    Negative {
+        /// The value.
+        #[label("negative")]
+        span: Span,
+        /// The setting.
+        name: &'static str,
+        /// The value.
+        value: f64,
+        /// What to write.
+        help: &'static str,
+    },
 }
 
 impl CheckError {
@@ -949,6 +1045,12 @@ impl CheckError {
             | AsymmetricInertia { span, .. }
             | AutoNeeds { span, .. }
             | StepTooLarge { span, .. } => *span,
+            NameTooLong { span, .. }
+            | Implausible { span, .. }
+            | TooManySteps { span, .. }
+            | ManySteps { span, .. }
+            | BadSeed { span, .. }
+            | Negative { span, .. } => *span,
             OperandUnits { lhs, .. } => *lhs,
         }
     }

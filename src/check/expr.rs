@@ -745,18 +745,56 @@ impl Checker<'_> {
             });
             return None;
         }
-        if seed_value < 0.0 || seed_value.fract() != 0.0 || seed_value > 9.0e15 {
-            self.errors.push(CheckError::BadPower {
+        if sigma_value < 0.0 {
+            self.errors.push(CheckError::Negative {
+                span: sigma.span,
+                name: "sigma",
+                value: sigma_value,
+                help: "a standard deviation is not negative; write e.g. `sigma: 0.1 N m`",
+            });
+            return None;
+        }
+        use super::limits::{check_magnitude, Bound};
+        let unit = if sigma.dim.is_none() {
+            String::new()
+        } else {
+            sigma.dim.suggested_unit()
+        };
+        if !check_magnitude(
+            sigma_value,
+            Bound::Physical,
+            sigma.span,
+            "`sigma`",
+            &unit,
+            self.errors,
+        ) || !check_magnitude(
+            hold_value,
+            Bound::Physical,
+            hold.span,
+            "`hold`",
+            "s",
+            self.errors,
+        ) {
+            return None;
+        }
+        // Every integer below 2^53 is exact in the f64 the literal was read
+        // into; at 2^53 and above the written seed may have been rounded.
+        const SEED_LIMIT: f64 = 9_007_199_254_740_992.0; // 2^53
+        if seed_value < 0.0 || seed_value.fract() != 0.0 || seed_value >= SEED_LIMIT {
+            let found = if seed_value >= SEED_LIMIT {
+                "a number of 2^53 or more".to_owned()
+            } else {
+                format!("{seed_value}")
+            };
+            self.errors.push(CheckError::BadSeed {
                 span: seed.span,
-                expected: "a non-negative integer seed",
-                found: format!("{seed_value}"),
-                help: "write a whole number such as `seed: 7`",
+                found,
             });
             return None;
         }
         Some(Value::Scalar(Typed {
             expr: node(ExprNode::Noise {
-                sigma: sigma_value.abs(),
+                sigma: sigma_value,
                 hold: hold_value,
                 seed: seed_value as u64,
             }),

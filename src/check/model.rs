@@ -17,6 +17,7 @@ const MAX_IR_DEPTH: usize = 2048;
 /// Checks one model; `None` when it has errors (already pushed).
 pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Option<ir::Model> {
     let before = errors.len();
+    super::limits::check_name(&decl.name, "model", errors);
     let mut scope = Scope::default();
     let mut first_seen: BTreeMap<String, Span> = BTreeMap::new();
     let mut joints: Vec<String> = Vec::new();
@@ -27,6 +28,7 @@ pub(super) fn check_model(decl: &ModelDecl, errors: &mut Vec<CheckError>) -> Opt
 
     let mut declare =
         |name: &crate::syntax::ast::Ident, what: &'static str, errors: &mut Vec<CheckError>| {
+            super::limits::check_name(name, what, errors);
             if let Some(first) = first_seen.get(&name.name) {
                 errors.push(CheckError::Duplicate {
                     span: name.span,

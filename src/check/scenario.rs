@@ -4,6 +4,7 @@
 
 use super::error::{one_of, suggest, CheckError};
 use super::expr::{Checker, Scope, Typed};
+use super::limits::{check_magnitude, check_name, check_steps, Bound};
 use crate::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
 use crate::span::Span;
 use crate::syntax::ast::{
@@ -46,6 +47,7 @@ pub(super) fn check_scenario(
     errors: &mut Vec<CheckError>,
 ) -> Option<ir::Scenario> {
     let before = errors.len();
+    check_name(&decl.name, "scenario", errors);
     let mut robots_decl: Vec<&RobotDecl> = Vec::new();
     let mut robot_spans: BTreeMap<&str, Span> = BTreeMap::new();
     let mut controller_blocks: Vec<&SettingsBlock> = Vec::new();
@@ -58,6 +60,7 @@ pub(super) fn check_scenario(
     for item in &decl.items {
         match item {
             ScenarioItem::Robot(robot) => {
+                check_name(&robot.name, "robot", errors);
                 if let Some(first) = robot_spans.get(robot.name.name.as_str()) {
                     errors.push(CheckError::Duplicate {
                         span: robot.name.span,
@@ -368,6 +371,9 @@ fn check_robot(
     let mut x0_span = None;
     let mut limits: Vec<Option<(f64, f64)>> = vec![None; n];
     let mut limit_spans: Vec<Option<Span>> = vec![None; n];
+    // The unit each limit was written in and its factor to rad, so that
+    // diagnostics echo the user's unit.
+    let mut limit_units: Vec<(String, f64)> = vec![("rad".to_owned(), 1.0); n];
 
     for item in &robot.items {
         match item {
@@ -399,6 +405,7 @@ fn check_robot(
                             });
                             continue;
                         }
+                        let unit = if is_x0 { "rad" } else { "rad/s" };
                         let mut checker = Checker { errors };
                         let entries = checker
                             .value(&value.value, &constant)
@@ -406,7 +413,18 @@ fn check_robot(
                             .and_then(|entries| {
                                 entries
                                     .iter()
-                                    .map(|t| checker.expect_constant(t, dim, what))
+                                    .map(|t| {
+                                        let v = checker.expect_constant(t, dim, what)?;
+                                        check_magnitude(
+                                            v,
+                                            Bound::Angle,
+                                            t.span,
+                                            what,
+                                            unit,
+                                            checker.errors,
+                                        )
+                                        .then_some(v)
+                                    })
                                     .collect::<Option<Vec<f64>>>()
                             });
                         if let Some(entries) = entries {
@@ -467,7 +485,18 @@ fn check_robot(
                 if let Some((lo, hi)) =
                     check_bounds(&limit.bounds, Dim::NONE, "a joint limit", errors)
                 {
-                    limits[k] = Some((lo, hi));
+                    let plausible = [(lo, limit.bounds.lo.span), (hi, limit.bounds.hi.span)]
+                        .into_iter()
+                        .all(|(v, span)| {
+                            check_magnitude(v, Bound::Angle, span, "a joint limit", "rad", errors)
+                        });
+                    if plausible {
+                        limits[k] = Some((lo, hi));
+                    }
+                    if let Some(unit) = &limit.bounds.unit {
+                        let scale = Checker { errors }.unit(unit).map_or(1.0, |(_, s)| s);
+                        limit_units[k] = (unit_text(unit), scale);
+                    }
                 }
             }
             RobotItem::Controller(_) => {}
@@ -497,12 +526,15 @@ fn check_robot(
         for (k, limit) in limits.iter().enumerate() {
             if let Some((lo, hi)) = limit {
                 if x0[k] < *lo || x0[k] > *hi {
+                    let (unit, scale) = &limit_units[k];
+                    let shown = |v: f64| crate::number::trimmed(v / scale, 4);
                     errors.push(CheckError::InitialOutsideLimits {
                         span,
                         joint: model.joints[k].clone(),
-                        value: x0[k],
-                        lo: *lo,
-                        hi: *hi,
+                        value: shown(x0[k]),
+                        lo: shown(*lo),
+                        hi: shown(*hi),
+                        unit: unit.clone(),
                     });
                 }
             }
@@ -541,6 +573,11 @@ fn check_param_value(
     };
     let (truth, truth_span) = truth?;
     let (estimate, estimate_span) = estimate?;
+    let unit = si_unit(param.dim);
+    let mut plausible = true;
+    for (v, span) in [(truth, truth_span), (estimate, estimate_span)] {
+        plausible &= check_magnitude(v, Bound::Physical, span, &what, &unit, errors);
+    }
     let interval = match &value.interval {
         None => None,
         Some(interval) => {
@@ -568,6 +605,9 @@ fn check_param_value(
                 }
             };
             let (lo, hi) = bounds;
+            for v in [lo, hi] {
+                plausible &= check_magnitude(v, Bound::Physical, interval.span, &what, &unit, errors);
+            }
             if lo == hi {
                 errors.push(CheckError::DegenerateInterval {
                     span: interval.span,
@@ -625,11 +665,40 @@ fn check_param_value(
             return None;
         }
     }
+    if !plausible {
+        return None;
+    }
     Some(RobotParam {
         value: truth,
         estimate,
         interval,
     })
+}
+
+/// The SI unit of `dim` as written in messages; empty for a pure number.
+fn si_unit(dim: Dim) -> String {
+    if dim.is_none() {
+        String::new()
+    } else {
+        dim.suggested_unit()
+    }
+}
+
+/// A unit as written: `deg`, `rad`, `m/s^2`.
+fn unit_text(unit: &crate::syntax::ast::Unit) -> String {
+    let mut out = String::new();
+    for (i, factor) in unit.factors.iter().enumerate() {
+        if factor.exponent < 0 {
+            out.push('/');
+        } else if i > 0 {
+            out.push(' ');
+        }
+        out.push_str(&factor.name);
+        if factor.exponent.abs() != 1 {
+            out.push_str(&format!("^{}", factor.exponent.abs()));
+        }
+    }
+    out
 }
 
 /// `[lo, hi] unit?` as SI values, checked for order.
@@ -729,9 +798,14 @@ fn check_controller(
         let v = checker.value(&setting.value, &constant)?;
         let rows = checker.expect_matrix(v, n, Dim::NONE, &format!("`{key}`"))?;
         let mut m = DMatrix::zeros(n, n);
+        let what = format!("an entry of `{key}`");
         for (i, row) in rows.iter().enumerate() {
             for (j, cell) in row.iter().enumerate() {
-                m[(i, j)] = checker.expect_constant(cell, Dim::NONE, key)?;
+                let v = checker.expect_constant(cell, Dim::NONE, key)?;
+                if !check_magnitude(v, Bound::Physical, cell.span, &what, "", checker.errors) {
+                    return None;
+                }
+                m[(i, j)] = v;
             }
         }
         Some(Some(m))
@@ -783,10 +857,16 @@ fn check_controller(
             let mut checker = Checker { errors };
             let v = checker.value(&setting.value, &constant)?;
             let t = checker.expect_scalar(v, key)?;
-            Some((
-                checker.expect_constant(&t, Dim::NONE, key)?,
-                setting.value.span,
-            ))
+            let value = checker.expect_constant(&t, Dim::NONE, key)?;
+            let what = format!("`{key}`");
+            // A margin may be as small as the user likes (0 included).
+            let bound = if key == "margin" {
+                Bound::AtMost
+            } else {
+                Bound::Physical
+            };
+            check_magnitude(value, bound, setting.value.span, &what, "", checker.errors)
+                .then_some((value, setting.value.span))
         };
     let gamma = scalar(errors, "gamma", None);
     if let Some((g, span)) = gamma {
@@ -929,7 +1009,13 @@ fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Opti
             });
             return None;
         }
-        Some((value, setting.value.span))
+        let (bound, unit) = match key {
+            "rtol" | "atol" => (Bound::Tolerance, ""),
+            _ => (Bound::Physical, "s"),
+        };
+        let what = format!("`{key}`");
+        check_magnitude(value, bound, setting.value.span, &what, unit, checker.errors)
+            .then_some((value, setting.value.span))
     };
     let duration = quantity(errors, "duration", Dim::TIME, None);
     let step = quantity(errors, "step", Dim::TIME, Some(1e-3));
@@ -942,6 +1028,8 @@ fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Opti
                 step: s,
                 duration: d,
             });
+        } else {
+            check_steps(d, s, block.span, errors);
         }
     }
     let method = match settings.get("method") {
