@@ -20,7 +20,8 @@ pub use error::CheckError;
 pub use scenario::DEFAULT_MARGIN;
 
 use crate::source::{
-    join_relative, stdlib_module, stdlib_modules, Origin, SourceLoader, SourceMap,
+    folder_of, resolve_import, stdlib_module, stdlib_modules, LoadFailure, Origin, SourceLoader,
+    SourceMap,
 };
 use crate::span::{SourceId, Span};
 use crate::syntax::{self, ast, SyntaxError};
@@ -90,7 +91,18 @@ pub fn check(
         Err(e) => return Err(vec![e.into()]),
     };
 
-    let mut modules = Modules::default();
+    let root_name = sources
+        .get(root)
+        .map(|f| f.name.clone())
+        .unwrap_or_default();
+    let identity = loader.identity(&root_name);
+    sources.set_identity(root, identity);
+    let mut modules = Modules {
+        project_root: loader
+            .root()
+            .map_or_else(|| folder_of(&root_name), str::to_owned),
+        ..Modules::default()
+    };
     let mut stack = vec![root];
     let root_models = modules.models_of(
         &file,
@@ -174,6 +186,8 @@ type DeclRef = usize;
 /// declaration, checked at most once.
 #[derive(Default)]
 struct Modules {
+    /// The folder imports may read from (see [`resolve_import`]).
+    project_root: String,
     files: Vec<(SourceId, Vec<DeclRef>)>,
     models: Vec<ast::ModelDecl>,
     checked: BTreeMap<DeclRef, Option<ir::Model>>,
@@ -268,7 +282,7 @@ impl Modules {
         problems: &mut Vec<FrontendError>,
         errors: &mut Vec<CheckError>,
     ) -> Vec<DeclRef> {
-        let (name, text, origin, only, span) = match &decl.target {
+        let (name, text, origin, only, span, identity) = match &decl.target {
             ast::UseTarget::Std { segments } => {
                 let path = segments
                     .iter()
@@ -301,6 +315,7 @@ impl Modules {
                     Origin::Stdlib,
                     segments.get(2).cloned(),
                     decl.span,
+                    None,
                 )
             }
             ast::UseTarget::File { path, span } => {
@@ -308,12 +323,43 @@ impl Modules {
                     .get(importer)
                     .map(|f| f.name.clone())
                     .unwrap_or_default();
-                let resolved = join_relative(&importer_name, path);
-                let text = match sources.find(&resolved) {
-                    Some(id) => Ok(sources.get(id).map(|f| f.text.clone()).unwrap_or_default()),
+                let resolved = match resolve_import(&importer_name, path, &self.project_root) {
+                    Ok(resolved) => resolved,
+                    Err(resolved) => {
+                        errors.push(self.outside_root(*span, resolved));
+                        return Vec::new();
+                    }
+                };
+                let loaded = match sources.find(&resolved) {
+                    Some(id) => Ok(crate::source::LoadedSource {
+                        text: sources.get(id).map(|f| f.text.clone()).unwrap_or_default(),
+                        identity: sources.get(id).and_then(|f| f.identity.clone()),
+                    }),
                     None => loader.load(&resolved),
                 };
-                (resolved, text, Origin::User, None, *span)
+                let loaded = match loaded {
+                    Ok(loaded) => loaded,
+                    Err(LoadFailure::OutsideRoot) => {
+                        errors.push(self.outside_root(*span, resolved));
+                        return Vec::new();
+                    }
+                    Err(LoadFailure::Unreadable(reason)) => {
+                        errors.push(CheckError::MissingFile {
+                            span: *span,
+                            path: resolved,
+                            reason,
+                        });
+                        return Vec::new();
+                    }
+                };
+                (
+                    resolved,
+                    Ok::<_, String>(loaded.text),
+                    Origin::User,
+                    None,
+                    *span,
+                    loaded.identity,
+                )
             }
         };
         let text = match text {
@@ -327,9 +373,17 @@ impl Modules {
                 return Vec::new();
             }
         };
-        let id = match sources.find(&name) {
+        // One file reached by two paths (a symbolic link) is one file.
+        let known = sources
+            .find(&name)
+            .or_else(|| identity.as_deref().and_then(|i| sources.find_identity(i)));
+        let id = match known {
             Some(id) => id,
-            None => sources.add(name.clone(), text.clone(), origin),
+            None => {
+                let id = sources.add(name.clone(), text.clone(), origin);
+                sources.set_identity(id, identity);
+                id
+            }
         };
         if let Some(pos) = stack.iter().position(|s| *s == id) {
             let mut chain: Vec<String> = stack[pos..]
@@ -388,6 +442,21 @@ impl Modules {
                 }
                 found
             }
+        }
+    }
+}
+
+impl Modules {
+    /// The import at `span` resolves to `path`, outside the project root.
+    fn outside_root(&self, span: Span, path: String) -> CheckError {
+        CheckError::OutsideRoot {
+            span,
+            path,
+            root: if self.project_root.is_empty() {
+                ".".to_owned()
+            } else {
+                self.project_root.clone()
+            },
         }
     }
 }

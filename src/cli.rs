@@ -1,6 +1,7 @@
 //! Argument parsing, file and terminal I/O, progress, and exit codes for
 //! every subcommand. Everything else is in the library.
 
+mod loader;
 mod output;
 mod run;
 
@@ -13,7 +14,7 @@ use syncc::lmi;
 use syncc::models::ModelError;
 use syncc::pipeline::{self, Prepared};
 use syncc::polytope::PolytopeOptions;
-use syncc::source::{SourceLoader, SourceMap};
+use syncc::source::SourceMap;
 use syncc::span::{SourceId, Span};
 
 /// Exit code: the input has errors (diagnostics printed).
@@ -34,6 +35,10 @@ struct Cli {
     /// When to colour diagnostics.
     #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
     color: Color,
+    /// The project root: imports may read files inside it only (default:
+    /// the folder of the file given).
+    #[arg(long, value_name = "DIR", global = true)]
+    root: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -151,15 +156,6 @@ enum Command {
     },
 }
 
-/// Reads imported files from disk.
-pub struct FileLoader;
-
-impl SourceLoader for FileLoader {
-    fn load(&self, path: &str) -> Result<String, String> {
-        read_source(path)
-    }
-}
-
 /// Reads a source file: a regular file of at most the parser's size limit.
 pub fn read_source(path: &str) -> Result<String, String> {
     let metadata = std::fs::metadata(path).map_err(|e| io_reason(&e))?;
@@ -189,6 +185,7 @@ pub fn io_reason(e: &std::io::Error) -> String {
 /// The entry point.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    loader::set_root(cli.root.clone());
     let color = match cli.color {
         Color::Always => true,
         Color::Never => false,
@@ -352,7 +349,14 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
             return Err(EXIT_INPUT);
         }
     };
-    let (sources, result) = check::check_text(path, &text, &FileLoader);
+    let loader = match loader::FileLoader::for_root_file(path) {
+        Ok(loader) => loader,
+        Err(message) => {
+            eprintln!("error[sync::cli::root]: {message}");
+            return Err(EXIT_INPUT);
+        }
+    };
+    let (sources, result) = check::check_text(path, &text, &loader);
     match result {
         Ok(checked) => {
             if !checked.warnings.is_empty() {

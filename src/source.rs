@@ -43,6 +43,9 @@ pub struct SourceFile {
     pub text: String,
     /// Where it came from.
     pub origin: Origin,
+    /// What makes it one file whatever the path it was reached by (see
+    /// [`LoadedSource::identity`]).
+    pub identity: Option<String>,
 }
 
 /// Every file a run has read, addressed by [`SourceId`].
@@ -69,8 +72,25 @@ impl SourceMap {
             name: name.into(),
             text: text.into(),
             origin,
+            identity: None,
         });
         id
+    }
+
+    /// Records the identity of file `id` (see [`LoadedSource::identity`]).
+    pub fn set_identity(&mut self, id: SourceId, identity: Option<String>) {
+        if let Some(file) = self.files.get_mut(id.0 as usize) {
+            file.identity = identity;
+        }
+    }
+
+    /// The id of the file with this identity, if loaded.
+    pub fn find_identity(&self, identity: &str) -> Option<SourceId> {
+        self.files
+            .iter()
+            .position(|f| f.identity.as_deref() == Some(identity))
+            .and_then(|i| u32::try_from(i).ok())
+            .map(SourceId)
     }
 
     /// The file with this id.
@@ -96,12 +116,60 @@ impl SourceMap {
     }
 }
 
+/// What a [`SourceLoader`] returns for a file it read.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LoadedSource {
+    /// The file's text.
+    pub text: String,
+    /// What makes two paths one file (the canonical path for a file
+    /// system), or `None` when the loader cannot tell.
+    pub identity: Option<String>,
+}
+
+impl LoadedSource {
+    /// A file without an identity beyond its path.
+    pub fn text(text: impl Into<String>) -> Self {
+        LoadedSource {
+            text: text.into(),
+            identity: None,
+        }
+    }
+}
+
+/// Why a [`SourceLoader`] returned no file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LoadFailure {
+    /// The file cannot be read: the reason, in lowercase words.
+    Unreadable(String),
+    /// The path leads outside the project root (for example through a
+    /// symbolic link); the file was not read.
+    OutsideRoot,
+}
+
 /// Gives the library the text of a user file. The CLI implements it with the
 /// file system; tests implement it with a map.
+///
+/// The contract: the library resolves every `use "path"` with
+/// [`resolve_import`] and asks only for paths inside the project root; the
+/// loader reads nothing else, and refuses ([`LoadFailure::OutsideRoot`]) a
+/// path that leaves the root on the file system (a symbolic link). It names
+/// a file by its [`LoadedSource::identity`], so that one file reached by two
+/// paths is read and checked once.
 pub trait SourceLoader: Sync {
-    /// Reads the file at `path` (already joined to the importing file's
-    /// folder and lexically normalised), or says why it cannot.
-    fn load(&self, path: &str) -> Result<String, String>;
+    /// Reads the file at `path` (already resolved by [`resolve_import`]).
+    fn load(&self, path: &str) -> Result<LoadedSource, LoadFailure>;
+
+    /// The identity of the file at `path` without reading it (used for the
+    /// root file), when the loader can tell.
+    fn identity(&self, _path: &str) -> Option<String> {
+        None
+    }
+
+    /// The project root, in the naming of the paths it is given; `None`
+    /// for the default, the folder of the root file.
+    fn root(&self) -> Option<&str> {
+        None
+    }
 }
 
 /// A loader that has no files: every `use "..."` fails.
@@ -109,8 +177,10 @@ pub trait SourceLoader: Sync {
 pub struct NoFiles;
 
 impl SourceLoader for NoFiles {
-    fn load(&self, _path: &str) -> Result<String, String> {
-        Err("no file system is available".to_owned())
+    fn load(&self, _path: &str) -> Result<LoadedSource, LoadFailure> {
+        Err(LoadFailure::Unreadable(
+            "no file system is available".to_owned(),
+        ))
     }
 }
 
@@ -119,12 +189,51 @@ impl SourceLoader for NoFiles {
 pub struct MemoryFiles(pub Vec<(String, String)>);
 
 impl SourceLoader for MemoryFiles {
-    fn load(&self, path: &str) -> Result<String, String> {
+    fn load(&self, path: &str) -> Result<LoadedSource, LoadFailure> {
         self.0
             .iter()
             .find(|(p, _)| p == path)
-            .map(|(_, t)| t.clone())
-            .ok_or_else(|| "no such file".to_owned())
+            .map(|(_, t)| LoadedSource::text(t.clone()))
+            .ok_or_else(|| LoadFailure::Unreadable("no such file".to_owned()))
+    }
+}
+
+/// The folder of `path`: `examples` for `examples/paper.sync`, `` for
+/// `paper.sync`, `/` for `/paper.sync`.
+pub fn folder_of(path: &str) -> String {
+    match path.rfind('/') {
+        Some(0) => "/".to_owned(),
+        Some(slash) => normalise(&path[..slash]),
+        None => String::new(),
+    }
+}
+
+/// True when the normalised `path` lies inside the folder `root`.
+pub fn is_within(path: &str, root: &str) -> bool {
+    let (path, root) = (normalise(path), normalise(root));
+    let escapes = |p: &str| p == ".." || p.starts_with("../");
+    match root.as_str() {
+        "" => !path.starts_with('/') && !escapes(&path),
+        "/" => path.starts_with('/'),
+        _ => path == root || path.starts_with(&format!("{root}/")),
+    }
+}
+
+/// Where `use "written"` in the file `importer` points under the project
+/// root `root` (Typst's rule): a path starting with `/` is relative to the
+/// root, any other to the importing file's folder; `.` and `..` are
+/// resolved lexically. `Err` holds the resolved path when it lies outside
+/// the root: the library refuses it without asking the loader.
+pub fn resolve_import(importer: &str, written: &str, root: &str) -> Result<String, String> {
+    let resolved = match written.strip_prefix('/') {
+        Some(inside) if root.is_empty() => normalise(inside),
+        Some(inside) => normalise(&format!("{root}/{inside}")),
+        None => join_relative(importer, written),
+    };
+    if is_within(&resolved, root) {
+        Ok(resolved)
+    } else {
+        Err(resolved)
     }
 }
 
@@ -142,7 +251,7 @@ pub fn join_relative(importer: &str, relative: &str) -> String {
 }
 
 /// Removes `.` segments and resolves `..` against earlier segments.
-fn normalise(path: &str) -> String {
+pub fn normalise(path: &str) -> String {
     let absolute = path.starts_with('/');
     let mut out: Vec<&str> = Vec::new();
     for part in path.split('/') {
@@ -190,6 +299,58 @@ mod tests {
             "/etc/arm.sync"
         );
         assert_eq!(join_relative("../x/p.sync", "../y.sync"), "../y.sync");
+    }
+
+    #[test]
+    fn imports_resolve_inside_the_project_root() {
+        assert_eq!(
+            resolve_import("examples/paper.sync", "./arm.sync", "examples"),
+            Ok("examples/arm.sync".to_owned())
+        );
+        assert_eq!(
+            resolve_import("examples/lib/a.sync", "../b.sync", "examples"),
+            Ok("examples/b.sync".to_owned())
+        );
+        // A leading `/` is the project root (Typst's rule).
+        assert_eq!(
+            resolve_import("examples/lib/a.sync", "/b.sync", "examples"),
+            Ok("examples/b.sync".to_owned())
+        );
+        assert_eq!(
+            resolve_import("paper.sync", "/etc/passwd", ""),
+            Ok("etc/passwd".to_owned())
+        );
+        assert_eq!(
+            resolve_import("/home/u/p/x.sync", "/lib/a.sync", "/home/u/p"),
+            Ok("/home/u/p/lib/a.sync".to_owned())
+        );
+    }
+
+    #[test]
+    fn imports_outside_the_project_root_are_refused() {
+        assert_eq!(
+            resolve_import("paper.sync", "../../../../etc/passwd", ""),
+            Err("../../../../etc/passwd".to_owned())
+        );
+        assert_eq!(
+            resolve_import("examples/paper.sync", "../lib/arm.sync", "examples"),
+            Err("lib/arm.sync".to_owned())
+        );
+        assert_eq!(
+            resolve_import("/home/u/p/x.sync", "../../../etc/passwd", "/home/u/p"),
+            Err("/etc/passwd".to_owned())
+        );
+        assert!(!is_within("/home/u/project2/a.sync", "/home/u/project"));
+        assert!(is_within("../proj/a.sync", "../proj"));
+        assert!(!is_within("../other/a.sync", "../proj"));
+    }
+
+    #[test]
+    fn folders_of_paths() {
+        assert_eq!(folder_of("examples/paper.sync"), "examples");
+        assert_eq!(folder_of("paper.sync"), "");
+        assert_eq!(folder_of("/paper.sync"), "/");
+        assert_eq!(folder_of("./a/./b.sync"), "a");
     }
 
     #[test]

@@ -134,6 +134,13 @@ fn found_matches_span(found: &str, span: Span, sources: &SourceMap) -> Result<()
     let ok = match found {
         "the end of the file" => covered.is_empty() && span.end as usize == text.len(),
         "the end of the line" => covered == "\n" || covered == "\r",
+        // An invisible character is named: `the character U+00A0 NO-BREAK SPACE`.
+        _ if found.starts_with("the character U+") => found
+            .get("the character U+".len()..)
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|hex| u32::from_str_radix(hex, 16).ok())
+            .and_then(char::from_u32)
+            .is_some_and(|c| covered.chars().eq([c])),
         _ => match (found.find('`'), found.rfind('`')) {
             (Some(a), Some(b)) if a < b => &found[a + 1..b] == covered,
             _ => false,

@@ -247,7 +247,7 @@ pub enum CheckError {
     #[error("cannot read `{path}`: {reason}")]
     #[diagnostic(
         code(sync::check::missing_file),
-        help("the path is relative to the importing file's folder; check its spelling")
+        help("a path is relative to the importing file's folder, or to the project root when it starts with `/`; check its spelling")
     )]
     MissingFile {
         /// The string literal.
@@ -257,6 +257,21 @@ pub enum CheckError {
         path: String,
         /// Why it cannot be read.
         reason: String,
+    },
+    /// `use "file"` leads outside the project root; the file is not read.
+    #[error("cannot import `{path}`: it lies outside the project root `{root}`")]
+    #[diagnostic(
+        code(sync::check::outside_root),
+        help("imports may read files inside the project root only (the folder of the file given to syncc, or `--root DIR`); move the file into the project or pass a `--root` that contains it")
+    )]
+    OutsideRoot {
+        /// The string literal.
+        #[label("outside the project root")]
+        span: Span,
+        /// The resolved path.
+        path: String,
+        /// The project root.
+        root: String,
     },
     /// Files import each other in a cycle.
     #[error("import cycle: {chain}")]
@@ -687,7 +702,9 @@ pub enum CheckError {
         value: f64,
     },
     /// A joint's initial angle lies outside its declared limits.
-    #[error("initial angle of `{joint}` ({value} {unit}) lies outside its limits [{lo}, {hi}] {unit}")]
+    #[error(
+        "initial angle of `{joint}` ({value} {unit}) lies outside its limits [{lo}, {hi}] {unit}"
+    )]
     #[diagnostic(
         code(sync::check::initial_outside_limits),
         severity(Warning),
@@ -955,7 +972,9 @@ pub enum CheckError {
     #[error("expected a whole-number seed from 0 to 2^53 - 1 (9007199254740991), found {found}")]
     #[diagnostic(
         code(sync::check::bad_seed),
-        help("write a whole number such as `seed: 7`; seeds of 2^53 or more cannot be read exactly")
+        help(
+            "write a whole number such as `seed: 7`; seeds of 2^53 or more cannot be read exactly"
+        )
     )]
     BadSeed {
         /// The seed.
@@ -1045,7 +1064,8 @@ impl CheckError {
             | AsymmetricInertia { span, .. }
             | AutoNeeds { span, .. }
             | StepTooLarge { span, .. } => *span,
-            NameTooLong { span, .. }
+            OutsideRoot { span, .. }
+            | NameTooLong { span, .. }
             | Implausible { span, .. }
             | TooManySteps { span, .. }
             | ManySteps { span, .. }

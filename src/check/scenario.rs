@@ -606,7 +606,8 @@ fn check_param_value(
             };
             let (lo, hi) = bounds;
             for v in [lo, hi] {
-                plausible &= check_magnitude(v, Bound::Physical, interval.span, &what, &unit, errors);
+                plausible &=
+                    check_magnitude(v, Bound::Physical, interval.span, &what, &unit, errors);
             }
             if lo == hi {
                 errors.push(CheckError::DegenerateInterval {
@@ -1014,8 +1015,15 @@ fn check_simulation(block: &SettingsBlock, errors: &mut Vec<CheckError>) -> Opti
             _ => (Bound::Physical, "s"),
         };
         let what = format!("`{key}`");
-        check_magnitude(value, bound, setting.value.span, &what, unit, checker.errors)
-            .then_some((value, setting.value.span))
+        check_magnitude(
+            value,
+            bound,
+            setting.value.span,
+            &what,
+            unit,
+            checker.errors,
+        )
+        .then_some((value, setting.value.span))
     };
     let duration = quantity(errors, "duration", Dim::TIME, None);
     let step = quantity(errors, "step", Dim::TIME, Some(1e-3));

@@ -238,7 +238,69 @@ fn describe_found(rest: &str) -> (String, usize) {
     if first == '\n' || first == '\r' {
         return ("the end of the line".to_owned(), 1);
     }
-    (format!("`{first}`"), first.len_utf8())
+    match invisible_name(first) {
+        Some(name) => (
+            format!("the character U+{:04X} {name}", first as u32),
+            first.len_utf8(),
+        ),
+        None => (format!("`{first}`"), first.len_utf8()),
+    }
+}
+
+/// The Unicode name of a character that would be invisible or misleading
+/// between backticks (spaces, zero-width and direction marks, controls);
+/// `None` for every other character.
+fn invisible_name(c: char) -> Option<&'static str> {
+    const NAMES: &[(char, &str)] = &[
+        ('\u{0}', "NULL"),
+        ('\u{9}', "CHARACTER TABULATION"),
+        ('\u{b}', "LINE TABULATION"),
+        ('\u{c}', "FORM FEED"),
+        ('\u{1b}', "ESCAPE"),
+        ('\u{7f}', "DELETE"),
+        ('\u{85}', "NEXT LINE"),
+        ('\u{a0}', "NO-BREAK SPACE"),
+        ('\u{ad}', "SOFT HYPHEN"),
+        ('\u{1680}', "OGHAM SPACE MARK"),
+        ('\u{2000}', "EN QUAD"),
+        ('\u{2001}', "EM QUAD"),
+        ('\u{2002}', "EN SPACE"),
+        ('\u{2003}', "EM SPACE"),
+        ('\u{2004}', "THREE-PER-EM SPACE"),
+        ('\u{2005}', "FOUR-PER-EM SPACE"),
+        ('\u{2006}', "SIX-PER-EM SPACE"),
+        ('\u{2007}', "FIGURE SPACE"),
+        ('\u{2008}', "PUNCTUATION SPACE"),
+        ('\u{2009}', "THIN SPACE"),
+        ('\u{200a}', "HAIR SPACE"),
+        ('\u{200b}', "ZERO WIDTH SPACE"),
+        ('\u{200c}', "ZERO WIDTH NON-JOINER"),
+        ('\u{200d}', "ZERO WIDTH JOINER"),
+        ('\u{200e}', "LEFT-TO-RIGHT MARK"),
+        ('\u{200f}', "RIGHT-TO-LEFT MARK"),
+        ('\u{2028}', "LINE SEPARATOR"),
+        ('\u{2029}', "PARAGRAPH SEPARATOR"),
+        ('\u{202a}', "LEFT-TO-RIGHT EMBEDDING"),
+        ('\u{202b}', "RIGHT-TO-LEFT EMBEDDING"),
+        ('\u{202c}', "POP DIRECTIONAL FORMATTING"),
+        ('\u{202d}', "LEFT-TO-RIGHT OVERRIDE"),
+        ('\u{202e}', "RIGHT-TO-LEFT OVERRIDE"),
+        ('\u{202f}', "NARROW NO-BREAK SPACE"),
+        ('\u{205f}', "MEDIUM MATHEMATICAL SPACE"),
+        ('\u{2060}', "WORD JOINER"),
+        ('\u{2066}', "LEFT-TO-RIGHT ISOLATE"),
+        ('\u{2067}', "RIGHT-TO-LEFT ISOLATE"),
+        ('\u{2068}', "FIRST STRONG ISOLATE"),
+        ('\u{2069}', "POP DIRECTIONAL ISOLATE"),
+        ('\u{3000}', "IDEOGRAPHIC SPACE"),
+        ('\u{feff}', "ZERO WIDTH NO-BREAK SPACE"),
+    ];
+    match NAMES.binary_search_by_key(&c, |(ch, _)| *ch) {
+        Ok(i) => Some(NAMES[i].1),
+        Err(_) if c.is_control() => Some("CONTROL CHARACTER"),
+        Err(_) if c.is_whitespace() => Some("SPACE CHARACTER"),
+        Err(_) => None,
+    }
 }
 
 fn is_keyword(word: &str) -> bool {
