@@ -45,6 +45,25 @@ pub fn trimmed(v: f64, decimals: usize) -> String {
     }
 }
 
+/// `v` as a message writes it: at most 6 decimals without trailing zeros
+/// from 0.001 to 100,000, else in exponent notation with at most 5
+/// significant digits (`1e9`, `1e-9`, `1.6331e15`).
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if a.is_finite() && a != 0.0 && !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.4e}");
+        match s.split_once('e') {
+            Some((mantissa, exponent)) if mantissa.contains('.') => {
+                let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+                format!("{mantissa}e{exponent}")
+            }
+            _ => s,
+        }
+    } else {
+        trimmed(v, 6)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -68,6 +87,18 @@ mod tests {
         assert_eq!(fixed(-2.5e-7, 4), "-2.5000e-7");
         assert_eq!(trimmed(1e-200, 6), "1e-200");
         assert_eq!(trimmed(3e-9, 6), "3e-9");
+    }
+
+    #[test]
+    fn messages_write_large_and_small_numbers_as_exponents() {
+        assert_eq!(short(1e9), "1e9");
+        assert_eq!(short(1e-9), "1e-9");
+        assert_eq!(short(1000.0), "1000");
+        assert_eq!(short(0.25), "0.25");
+        assert_eq!(short(0.0), "0");
+        assert_eq!(short(f64::INFINITY), "inf");
+        assert_eq!(short(1.633123935319537e15), "1.6331e15");
+        assert_eq!(short(-2.5e-7), "-2.5e-7");
     }
 
     #[test]

@@ -208,14 +208,28 @@ pub fn folder_of(path: &str) -> String {
     }
 }
 
-/// True when the normalised `path` lies inside the folder `root`.
+/// True when `path` lies inside the folder `root`, both normalised and in
+/// the same naming (both absolute, or both relative to one folder). A
+/// relative root that climbs (`..`, `../..`) holds every path that climbs
+/// no higher; `../proj` holds the paths under `../proj`.
 pub fn is_within(path: &str, root: &str) -> bool {
     let (path, root) = (normalise(path), normalise(root));
-    let escapes = |p: &str| p == ".." || p.starts_with("../");
-    match root.as_str() {
-        "" => !path.starts_with('/') && !escapes(&path),
-        "/" => path.starts_with('/'),
-        _ => path == root || path.starts_with(&format!("{root}/")),
+    if path.starts_with('/') != root.starts_with('/') {
+        return false;
+    }
+    let segments = |p: &str| -> Vec<String> {
+        p.split('/')
+            .filter(|s| !s.is_empty())
+            .map(str::to_owned)
+            .collect()
+    };
+    let (path, root) = (segments(&path), segments(&root));
+    let ups = |s: &[String]| s.iter().take_while(|p| *p == "..").count();
+    let (path_ups, root_ups) = (ups(&path), ups(&root));
+    if root.len() == root_ups {
+        path_ups <= root_ups
+    } else {
+        path_ups == root_ups && path.starts_with(&root)
     }
 }
 
@@ -343,6 +357,11 @@ mod tests {
         assert!(!is_within("/home/u/project2/a.sync", "/home/u/project"));
         assert!(is_within("../proj/a.sync", "../proj"));
         assert!(!is_within("../other/a.sync", "../proj"));
+        assert!(is_within("lib/a.sync", ".."));
+        assert!(is_within("../b.sync", ".."));
+        assert!(!is_within("../../b.sync", ".."));
+        assert!(is_within("/a/b.sync", "/"));
+        assert!(!is_within("a/b.sync", "/"));
     }
 
     #[test]

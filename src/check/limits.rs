@@ -6,7 +6,7 @@
 //! "Limits".
 
 use super::error::CheckError;
-use crate::number::trimmed;
+use crate::number::short;
 use crate::span::Span;
 use crate::syntax::ast::Ident;
 
@@ -85,18 +85,15 @@ impl Bound {
         match self {
             Bound::Physical => format!(
                 "of 0 or from {}{unit} to {}{unit} in magnitude",
-                trimmed(MIN_MAGNITUDE, 6),
-                trimmed(MAX_MAGNITUDE, 6)
+                short(MIN_MAGNITUDE),
+                short(MAX_MAGNITUDE)
             ),
-            Bound::AtMost => format!(
-                "of at most {}{unit} in magnitude",
-                trimmed(MAX_MAGNITUDE, 6)
-            ),
-            Bound::Angle => format!("of at most {}{unit} in magnitude", trimmed(MAX_ANGLE, 6)),
+            Bound::AtMost => format!("of at most {}{unit} in magnitude", short(MAX_MAGNITUDE)),
+            Bound::Angle => format!("of at most {}{unit} in magnitude", short(MAX_ANGLE)),
             Bound::Tolerance => format!(
                 "from {} to {}",
-                trimmed(TOLERANCE_RANGE.0, 6),
-                trimmed(TOLERANCE_RANGE.1, 6)
+                short(TOLERANCE_RANGE.0),
+                short(TOLERANCE_RANGE.1)
             ),
         }
     }
@@ -116,9 +113,9 @@ pub(super) fn check_magnitude(
         return true;
     }
     let found = if unit.is_empty() {
-        trimmed(value, 6)
+        short(value)
     } else {
-        format!("{} {unit}", trimmed(value, 6))
+        format!("{} {unit}", short(value))
     };
     errors.push(CheckError::Implausible {
         span,

@@ -397,6 +397,11 @@ fn check_robot(
                         } else {
                             "the initial velocities"
                         };
+                        let entry_what = if is_x0 {
+                            "initial angle"
+                        } else {
+                            "initial velocity"
+                        };
                         if value.estimate.is_some() || value.interval.is_some() {
                             errors.push(CheckError::NotSupported {
                                 span: value.span,
@@ -419,7 +424,7 @@ fn check_robot(
                                             v,
                                             Bound::Angle,
                                             t.span,
-                                            what,
+                                            entry_what,
                                             unit,
                                             checker.errors,
                                         )
@@ -488,7 +493,7 @@ fn check_robot(
                     let plausible = [(lo, limit.bounds.lo.span), (hi, limit.bounds.hi.span)]
                         .into_iter()
                         .all(|(v, span)| {
-                            check_magnitude(v, Bound::Angle, span, "a joint limit", "rad", errors)
+                            check_magnitude(v, Bound::Angle, span, "joint limit", "rad", errors)
                         });
                     if plausible {
                         limits[k] = Some((lo, hi));
@@ -799,7 +804,7 @@ fn check_controller(
         let v = checker.value(&setting.value, &constant)?;
         let rows = checker.expect_matrix(v, n, Dim::NONE, &format!("`{key}`"))?;
         let mut m = DMatrix::zeros(n, n);
-        let what = format!("an entry of `{key}`");
+        let what = format!("entry of `{key}`");
         for (i, row) in rows.iter().enumerate() {
             for (j, cell) in row.iter().enumerate() {
                 let v = checker.expect_constant(cell, Dim::NONE, key)?;
@@ -1093,9 +1098,15 @@ fn check_graph(
         }
         return None;
     };
+    // Name lookups by map, so that a graph over many robots checks in
+    // n log n, not n^2.
+    let mut positions: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, name) in names.iter().enumerate() {
+        positions.entry(name).or_insert(i);
+    }
     let index_of =
         |ident: &crate::syntax::ast::Ident, errors: &mut Vec<CheckError>| -> Option<usize> {
-            let found = names.iter().position(|n| *n == ident.name);
+            let found = positions.get(ident.name.as_str()).copied();
             if found.is_none() {
                 errors.push(unknown_robot(ident, names));
             }
@@ -1160,15 +1171,19 @@ fn check_graph(
                 // A robot named twice in one generator is reported once, and
                 // the generator is built over the distinct names.
                 let mut distinct: Vec<&crate::syntax::ast::Ident> = Vec::with_capacity(nodes.len());
+                let mut first_of: BTreeMap<&str, Span> = BTreeMap::new();
                 for node in nodes {
-                    match distinct.iter().find(|d| d.name == node.name) {
+                    match first_of.get(node.name.as_str()) {
                         Some(first) => errors.push(CheckError::Duplicate {
                             span: node.span,
-                            first: first.span,
+                            first: *first,
                             what: "robot in generator",
                             name: node.name.clone(),
                         }),
-                        None => distinct.push(node),
+                        None => {
+                            first_of.insert(&node.name, node.span);
+                            distinct.push(node);
+                        }
                     }
                 }
                 let indices: Option<Vec<usize>> = distinct

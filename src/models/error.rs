@@ -96,24 +96,27 @@ pub enum ModelError {
         /// What failed.
         detail: String,
     },
-    /// The reference or one of its derivatives is NaN or infinite.
-    #[error("the reference is not finite at t = {time} s: expected a finite {quantity} of joint {joint}, found {value}")]
+    /// The reference or one of its derivatives is NaN, infinite, or beyond
+    /// the range a simulation can follow.
+    #[error("the reference is out of range at t = {time} s: expected {expected} for joint {joint}, found {found}")]
     #[diagnostic(
-        code(sync::model::reference_not_finite),
+        code(sync::model::reference_out_of_range),
         help("the simulation needs the reference's value, velocity and acceleration at every time; avoid poles (`tan`, division by zero) and infinite slopes (`sqrt` at 0) on the simulated interval (see docs/language.md, \"Derivatives\")")
     )]
-    ReferenceNotFinite {
+    ReferenceOutOfRange {
         /// The reference's value.
-        #[label("the {quantity} of joint {joint} is {value} at t = {time} s")]
+        #[label("the {quantity} of joint {joint} is {found} at t = {time} s")]
         span: Span,
-        /// Time (s).
-        time: f64,
+        /// Time (s), formatted.
+        time: String,
         /// Joint, 1-based.
         joint: usize,
         /// `angle`, `velocity` or `acceleration`.
         quantity: &'static str,
-        /// The value.
-        value: f64,
+        /// The range, in words.
+        expected: String,
+        /// The value with its unit, formatted.
+        found: String,
     },
     /// A robot's disturbance torque is NaN or infinite.
     #[error("the disturbance of robot `{robot}` is not finite at t = {time} s: expected a finite torque on joint {joint}, found {value}")]
@@ -127,8 +130,8 @@ pub enum ModelError {
         span: Span,
         /// The robot's name.
         robot: String,
-        /// Time (s).
-        time: f64,
+        /// Time (s), formatted.
+        time: String,
         /// Joint, 1-based.
         joint: usize,
         /// The value.
@@ -151,7 +154,7 @@ impl ModelError {
             | ModelError::NotPositiveDefinite { span, .. }
             | ModelError::PositiveDefiniteUnproved { span, .. }
             | ModelError::Polytope { span, .. }
-            | ModelError::ReferenceNotFinite { span, .. }
+            | ModelError::ReferenceOutOfRange { span, .. }
             | ModelError::DisturbanceNotFinite { span, .. } => Some(*span),
             ModelError::Symbolic { .. } | ModelError::NoiseInModel => None,
         }

@@ -1,6 +1,7 @@
 //! The model-stage check of the scenario's time signals: the reference with
 //! its exact derivatives, and each robot's disturbance, must be finite at
-//! the times the simulation samples, so that a reference with a pole or an
+//! the times the simulation samples (and the reference's angle and velocity
+//! within what a robot can follow), so that a reference with a pole or an
 //! undefined derivative is reported on the reference (with its span) rather
 //! than later as a robot's divergence.
 //!
@@ -10,8 +11,10 @@
 //! it evaluates as well.
 
 use super::{index, CompiledReference, ExprDisturbance, ModelError};
+use crate::check::limits::MAX_ANGLE;
 use crate::ir;
-use crate::simulate::{ode::step_count, Disturbance, Reference};
+use crate::number::{short, trimmed};
+use crate::simulate::{ode::step_count, Disturbance, Reference, SimConfig};
 
 /// The most grid times checked per signal (a few tens of milliseconds of
 /// work for a reference; the simulator itself checks every time it uses).
@@ -37,17 +40,35 @@ pub fn check_signals(scenario: &ir::Scenario) -> Vec<ModelError> {
     match CompiledReference::new(&scenario.reference) {
         Ok(reference) => {
             let (mut r, mut dr, mut ddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            // A robot's angle beyond the check's plausible range, or its
+            // velocity beyond the simulator's divergence bound, is a
+            // divergence: a reference that demands one is refused.
+            let velocity_bound = SimConfig::default().divergence_bound;
+            let bounds = [
+                ("angle", MAX_ANGLE, "rad"),
+                ("velocity", velocity_bound, "rad/s"),
+                ("acceleration", f64::INFINITY, "rad/s^2"),
+            ];
             'times: for t in sample_times(&scenario.simulation, MAX_SIGNAL_SAMPLES) {
                 reference.eval(t, &mut r, &mut dr, &mut ddr);
-                for (quantity, values) in [("angle", &r), ("velocity", &dr), ("acceleration", &ddr)]
-                {
-                    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-                        problems.push(ModelError::ReferenceNotFinite {
+                for ((quantity, bound, unit), values) in bounds.into_iter().zip([&r, &dr, &ddr]) {
+                    let bad = |v: &f64| !v.is_finite() || v.abs() > bound;
+                    if let Some(k) = values.iter().position(bad) {
+                        let expected = if bound.is_finite() {
+                            format!(
+                                "a finite {quantity} of at most {} {unit} in magnitude",
+                                short(bound)
+                            )
+                        } else {
+                            format!("a finite {quantity}")
+                        };
+                        problems.push(ModelError::ReferenceOutOfRange {
                             span: scenario.reference_span,
-                            time: t,
+                            time: trimmed(t, 6),
                             joint: k + 1,
                             quantity,
-                            value: values[k],
+                            expected,
+                            found: format!("{} {unit}", short(values[k])),
                         });
                         break 'times;
                     }
@@ -77,7 +98,7 @@ pub fn check_signals(scenario: &ir::Scenario) -> Vec<ModelError> {
                 problems.push(ModelError::DisturbanceNotFinite {
                     span,
                     robot: robot.name.clone(),
-                    time: t,
+                    time: trimmed(t, 6),
                     joint: k + 1,
                     value: w[k],
                 });

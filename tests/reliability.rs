@@ -1,0 +1,514 @@
+//! Regressions of the faults found by the audit of issue 17 that the library
+//! owns: each test reproduces the failing input at the size that failed and
+//! shows the fixed behaviour (a coded diagnostic, a defined derivative, a
+//! bounded run). New diagnostics are snapshots: source and rendering
+//! together, without colour at width 80.
+
+use std::process::Command;
+use syncc::check::{check_text, FrontendError};
+use syncc::diag::{render, RenderOptions};
+use syncc::pipeline;
+use syncc::polytope::PolytopeOptions;
+use syncc::source::{MemoryFiles, SourceMap};
+use syncc::span::{SourceId, Span};
+
+const PAPER: &str = include_str!("../examples/paper.sync");
+
+/// A one-joint pendulum model, so that each case stays short.
+const PENDULUM: &str = r#"model Pendulum {
+  joints q
+  param m: kg
+  param l: m
+  inertia = [[m * l^2]]
+  coriolis = [[0]]
+  gravity = [m * 9.8 m/s^2 * l * cos(q)]
+}
+"#;
+
+const OPTIONS: RenderOptions = RenderOptions {
+    width: 80,
+    color: false,
+};
+
+fn render_frontend(problems: &[FrontendError], sources: &SourceMap) -> String {
+    let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
+        .iter()
+        .map(|p| (p as &dyn miette::Diagnostic, p.span()))
+        .collect();
+    render(&items, sources, "case.sync", OPTIONS)
+}
+
+/// Checks `source` (with `files` importable) and renders its diagnostics,
+/// after the source, as a snapshot shows them.
+fn diagnose_with(source: &str, files: &[(&str, &str)]) -> String {
+    let loader = MemoryFiles(
+        files
+            .iter()
+            .map(|(p, t)| ((*p).to_owned(), (*t).to_owned()))
+            .collect(),
+    );
+    let (sources, result) = check_text("case.sync", source, &loader);
+    let rendered = match &result {
+        Ok(checked) if checked.warnings.is_empty() => syncc::check::summary(checked, "case.sync"),
+        Ok(checked) => render_frontend(&checked.warnings, &sources),
+        Err(problems) => render_frontend(problems, &sources),
+    };
+    format!("{source}\n-----\n{rendered}")
+}
+
+fn diagnose(source: &str) -> String {
+    diagnose_with(source, &[])
+}
+
+/// Two pendulums `a` and `b` with the given robot bodies, then `tail`.
+fn two(robot_a: &str, robot_b: &str, tail: &str) -> String {
+    format!(
+        "{PENDULUM}scenario s {{\n  robot a: Pendulum {{ {robot_a} }}\n  robot b: Pendulum {{ {robot_b} }}\n{tail}"
+    )
+}
+
+const OK_ROBOT: &str = "m = 1 kg  l = 0.5 m";
+
+/// The scenario's items after the robots, with `reference` and `simulate`
+/// as given.
+fn tail(reference: &str, simulate: &str) -> String {
+    format!(
+        "  graph a -- b\n  controller {{ gamma = 0.75  K = 6 I  beta = 40 I  H1 = 3 I  H2 = 3 I  J = 3 I }}\n  reference = {reference}\n  simulate {{ {simulate} }}\n}}\n"
+    )
+}
+
+fn ordinary_tail() -> String {
+    tail(
+        "[20 deg * sin(2 * pi * t / 1 s)]",
+        "duration = 1 s  step = 1 ms",
+    )
+}
+
+/// Checks and prepares `source`; the model stage's problems rendered, or
+/// `None` when it prepares cleanly.
+fn model_stage(source: &str) -> Option<String> {
+    let (sources, result) = check_text("case.sync", source, &MemoryFiles::default());
+    let checked = match result {
+        Ok(c) => c,
+        Err(problems) => panic!("{}", render_frontend(&problems, &sources)),
+    };
+    let scenario = checked.scenario.expect("a scenario");
+    match pipeline::prepare(scenario, &PolytopeOptions::default()) {
+        Ok(_) => None,
+        Err(problems) => {
+            let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
+                .iter()
+                .map(|p| {
+                    (
+                        p as &dyn miette::Diagnostic,
+                        p.span().unwrap_or(Span::file_start(SourceId(0))),
+                    )
+                })
+                .collect();
+            Some(format!(
+                "{source}\n-----\n{}",
+                render(&items, &sources, "case.sync", OPTIONS)
+            ))
+        }
+    }
+}
+
+// ------------------------------------------------- item 5: the stack --
+
+/// Runs the built `syncc` under an address-space limit of `kib` KiB.
+#[cfg(target_os = "linux")]
+fn syncc_with_address_limit(kib: u32, args: &[&str]) -> std::process::Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {kib} && exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_syncc"))
+        .args(args)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("running syncc under sh")
+}
+
+/// The front end asked for a 256 MiB thread stack up front, so under
+/// `ulimit -v 400000` every file failed with "the front end's thread could
+/// not run". Its stack now grows on demand.
+#[cfg(target_os = "linux")]
+#[test]
+fn check_runs_under_a_400_mb_address_space_limit() {
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.sync");
+    let out = syncc_with_address_limit(400_000, &["check", paper]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("checked scenario `paper`"));
+    assert!(!stderr.contains("could not run"), "{stderr}");
+}
+
+/// The deepest expressions the parser accepts still check under the limit:
+/// the stack grows as deep input needs it, not up front.
+#[cfg(target_os = "linux")]
+#[test]
+fn deepest_accepted_expression_checks_under_a_400_mb_address_space_limit() {
+    let depth = syncc::syntax::MAX_NESTING - 3;
+    let reference = format!(
+        "[{}40 deg{} * sin(t / 1 s), {} deg]",
+        "(".repeat(depth),
+        ")".repeat(depth),
+        vec!["1"; 511].join(" + ")
+    );
+    let original = "[40 deg * sin(2 * pi * t / 1 s), 20 deg * sin(2 * pi * t / 1 s)]";
+    let text = PAPER.replacen(original, &reference, 1);
+    let dir = std::env::temp_dir().join(format!("syncc-reliability-deep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("deep.sync");
+    std::fs::write(&path, text).expect("writing the deep file");
+    let out = syncc_with_address_limit(400_000, &["check", path.to_str().expect("utf-8 path")]);
+    let _ = std::fs::remove_dir_all(&dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+}
+
+// ------------------------------------- item 7: non-smooth references --
+
+/// `abs` at its kink used to differentiate to NaN (as `sqrt(x^2)`), so the
+/// reference `0.1 * abs(t / 1 s - 0.5)` made "robot a diverged at t = 0.5 s".
+/// Its derivative at the kink is now 0 and the scenario prepares.
+#[test]
+fn abs_reference_has_a_defined_derivative_at_its_kink() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail("[0.1 * abs(t / 1 s - 0.5)]", "duration = 1 s  step = 1 ms"),
+    );
+    assert_eq!(model_stage(&source), None);
+}
+
+/// The same reference simulates: no divergence at t = 0.5 s.
+#[test]
+fn abs_reference_simulates_through_its_kink() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail("[0.1 * abs(t / 1 s - 0.5)]", "duration = 1 s  step = 1 ms"),
+    );
+    let (_, result) = check_text("case.sync", &source, &MemoryFiles::default());
+    let scenario = result.expect("checks").scenario.expect("a scenario");
+    let prepared = pipeline::prepare(scenario, &PolytopeOptions::default()).expect("prepares");
+    let ks = vec![nalgebra::DMatrix::zeros(1, 1); 2];
+    let config = pipeline::sim_config(&prepared.scenario.simulation, 1);
+    let comparison = pipeline::simulate(&prepared, &ks, &config, None, None);
+    assert!(comparison.is_ok(), "{:?}", comparison.err());
+}
+
+/// `sqrt(t / 1 s)` has an infinite slope at t = 0: a diagnostic on the
+/// reference, not a robot's divergence.
+#[test]
+fn reference_with_infinite_velocity_is_a_diagnostic_on_the_reference() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail("[0.1 * sqrt(t / 1 s)]", "duration = 1 s  step = 1 ms"),
+    );
+    insta::assert_snapshot!(model_stage(&source).expect("a diagnostic"));
+}
+
+/// A pole of the reference inside the simulated interval.
+#[test]
+fn reference_with_a_pole_is_a_diagnostic_on_the_reference() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail("[0.1 * tan(pi * t / 1 s)]", "duration = 1 s  step = 1 ms"),
+    );
+    let rendered = model_stage(&source).expect("a diagnostic");
+    assert!(
+        rendered.contains("sync::model::reference_out_of_range"),
+        "{rendered}"
+    );
+}
+
+/// A disturbance that divides by zero at t = 0.25 s.
+#[test]
+fn non_finite_disturbance_is_a_diagnostic_on_the_disturbance() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]\n  disturbance b = [1 N m / (t / 1 s - 0.25)]",
+            "duration = 1 s  step = 1 ms",
+        ),
+    );
+    insta::assert_snapshot!(model_stage(&source).expect("a diagnostic"));
+}
+
+/// `x^2.5` differentiated as `x^b (b' ln x + b x'/x)` is `0 * inf` at 0;
+/// with a constant exponent it is `2.5 x^1.5 x'`, 0 at 0 (and so is the
+/// acceleration, `3.75 x^0.5`).
+#[test]
+fn real_power_reference_is_finite_at_zero() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail("[0.1 * (t / 1 s)^2.5]", "duration = 1 s  step = 1 ms"),
+    );
+    assert_eq!(model_stage(&source), None);
+}
+
+// --------------------------------------------- item 8: the step budget --
+
+/// `duration = 1e9 s` ran out of memory; now it is refused at the check,
+/// saying how many steps it would take.
+#[test]
+fn simulation_of_a_billion_seconds_is_refused() {
+    insta::assert_snapshot!(diagnose(&two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]",
+            "duration = 1e9 s  step = 1 ms"
+        )
+    )));
+}
+
+/// A long but feasible simulation is a warning with the step count.
+#[test]
+fn long_simulation_warns_with_its_step_count() {
+    insta::assert_snapshot!(diagnose(&two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]",
+            "duration = 20000 s  step = 1 ms"
+        )
+    )));
+}
+
+// ------------------------------------------- item 11: the import root --
+
+/// `use "../../../../etc/passwd"` read the file and echoed its first lines
+/// in a syntax error; now it is refused without being read.
+#[test]
+fn import_outside_the_project_root_is_refused_unread() {
+    let secret = "root:x:0:0:root:/root:/bin/bash\n";
+    let rendered = diagnose_with(
+        "use \"../../../../etc/passwd\"\n",
+        &[("../../../../etc/passwd", secret)],
+    );
+    assert!(!rendered.contains("root:x:0:0"), "{rendered}");
+    insta::assert_snapshot!(rendered);
+}
+
+/// `use "/etc/passwd"` is relative to the project root (Typst's rule): it
+/// reads `<root>/etc/passwd`, never the system file.
+#[test]
+fn absolute_import_is_relative_to_the_project_root() {
+    let secret = "root:x:0:0:root:/root:/bin/bash\n";
+    let rendered = diagnose_with("use \"/etc/passwd\"\n", &[("/etc/passwd", secret)]);
+    assert!(!rendered.contains("root:x:0:0"), "{rendered}");
+    assert!(
+        rendered.contains("cannot read `etc/passwd`: no such file"),
+        "{rendered}"
+    );
+}
+
+/// The CLI's loader refuses a symbolic link that leaves the root, and reads
+/// one file reached by two paths once (no `duplicate_model`).
+#[cfg(unix)]
+#[test]
+fn binary_imports_follow_the_project_root_and_canonical_paths() {
+    let dir = std::env::temp_dir().join(format!("syncc-reliability-root-{}", std::process::id()));
+    let lib = dir.join("proj/lib");
+    std::fs::create_dir_all(&lib).expect("temp dir");
+    std::fs::write(lib.join("arm.sync"), PENDULUM).expect("library");
+    std::os::unix::fs::symlink("arm.sync", lib.join("link.sync")).expect("symlink");
+    std::fs::write(dir.join("secret.sync"), "secret text\n").expect("outside file");
+    std::os::unix::fs::symlink("../../secret.sync", lib.join("escape.sync")).expect("symlink");
+    let scenario = two(OK_ROBOT, OK_ROBOT, &ordinary_tail()).replacen(PENDULUM, "", 1);
+    let both = format!("use \"./lib/arm.sync\"\nuse \"./lib/link.sync\"\n{scenario}");
+    std::fs::write(dir.join("proj/both.sync"), both).expect("scenario");
+    std::fs::write(dir.join("proj/escape.sync"), "use \"./lib/escape.sync\"\n").expect("escape");
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_syncc"))
+            .args(args)
+            .env("NO_COLOR", "1")
+            .current_dir(dir.join("proj"))
+            .output()
+            .expect("running syncc");
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, stdout, stderr) = run(&["check", "both.sync"]);
+    let (escape_code, _, escape_stderr) = run(&["check", "escape.sync"]);
+    let (root_code, _, root_stderr) = run(&["check", "--root", "lib", "both.sync"]);
+    let (wide_code, _, wide_stderr) = run(&["check", "--root", "..", "escape.sync"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stdout.contains("checked scenario `s`"), "{stdout}");
+    assert_eq!(escape_code, Some(1), "{escape_stderr}");
+    assert!(
+        escape_stderr.contains("sync::check::outside_root"),
+        "{escape_stderr}"
+    );
+    assert!(!escape_stderr.contains("secret text"), "{escape_stderr}");
+    assert_eq!(root_code, Some(1), "{root_stderr}");
+    assert!(root_stderr.contains("sync::cli::root"), "{root_stderr}");
+    // A root that contains the link's target admits it (and then the
+    // target is not a model library: a syntax error, which is fine).
+    assert_eq!(wide_code, Some(1), "{wide_stderr}");
+    assert!(
+        !wide_stderr.contains("sync::check::outside_root"),
+        "{wide_stderr}"
+    );
+}
+
+// ------------------------------------------------------ smaller items --
+
+/// `m = 1e308 kg` passed `check` and overflowed in the solver.
+#[test]
+fn mass_of_1e308_kg_is_implausible() {
+    insta::assert_snapshot!(diagnose(&two(
+        "m = 1e308 kg  l = 0.5 m",
+        OK_ROBOT,
+        &ordinary_tail()
+    )));
+}
+
+/// `gamma = 1e-300` passed `check` and failed in the solver.
+#[test]
+fn gamma_of_1e_minus_300_is_implausible() {
+    let source =
+        two(OK_ROBOT, OK_ROBOT, &ordinary_tail()).replace("gamma = 0.75", "gamma = 1e-300");
+    let rendered = diagnose(&source);
+    assert!(rendered.contains("sync::check::implausible"), "{rendered}");
+}
+
+/// `x0 = [1e7 rad]` was reported as a divergence at t = 0.
+#[test]
+fn initial_angle_of_1e7_rad_is_implausible() {
+    insta::assert_snapshot!(diagnose(&two(
+        "m = 1 kg  l = 0.5 m  x0 = [1e7 rad]",
+        OK_ROBOT,
+        &ordinary_tail()
+    )));
+}
+
+/// Seed 9007199254740993 was rejected as "found 9007199254740992".
+#[test]
+fn seed_above_2_pow_53_says_so() {
+    insta::assert_snapshot!(diagnose(&two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]\n  disturbance a = [noise(sigma: 0.1 N m, hold: 10 ms, seed: 9007199254740993)]",
+            "duration = 1 s  step = 1 ms"
+        )
+    )));
+}
+
+/// The largest seed, 2^53 - 1, is accepted.
+#[test]
+fn seed_of_2_pow_53_minus_1_is_accepted() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]\n  disturbance a = [noise(sigma: 0.1 N m, hold: 10 ms, seed: 9007199254740991)]",
+            "duration = 1 s  step = 1 ms",
+        ),
+    );
+    let (_, result) = check_text("case.sync", &source, &MemoryFiles::default());
+    assert!(result.is_ok(), "{:?}", result.err());
+}
+
+/// A negative noise `sigma` was silently taken as its absolute value.
+#[test]
+fn negative_noise_sigma_is_an_error() {
+    insta::assert_snapshot!(diagnose(&two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]\n  disturbance a = [noise(sigma: -0.1 N m, hold: 10 ms, seed: 7)]",
+            "duration = 1 s  step = 1 ms"
+        )
+    )));
+}
+
+/// A robot name of 300 characters passed `check` and failed in `run` when
+/// it became a file name.
+#[test]
+fn name_of_300_characters_is_too_long() {
+    let long = format!("a{}", "x".repeat(299));
+    let source = two(OK_ROBOT, OK_ROBOT, &ordinary_tail())
+        .replace("robot a:", &format!("robot {long}:"))
+        .replace("graph a -- b", &format!("graph {long} -- b"));
+    let rendered = diagnose(&source);
+    assert!(
+        rendered.contains("expected a robot name of at most 128 characters, found one of 300"),
+        "{rendered}"
+    );
+}
+
+/// A name at the limit checks.
+#[test]
+fn name_of_128_characters_checks() {
+    let long = format!("a{}", "x".repeat(127));
+    let source = two(OK_ROBOT, OK_ROBOT, &ordinary_tail())
+        .replace("robot a:", &format!("robot {long}:"))
+        .replace("graph a -- b", &format!("graph {long} -- b"));
+    let (_, result) = check_text("case.sync", &source, &MemoryFiles::default());
+    assert!(result.is_ok(), "{:?}", result.err());
+}
+
+/// A no-break space was shown raw in "found ` `".
+#[test]
+fn no_break_space_is_named() {
+    insta::assert_snapshot!(diagnose(&format!("model\u{a0}M {{\n  joints q\n}}\n")));
+}
+
+/// A zero-width space and a NUL are named too.
+#[test]
+fn zero_width_space_and_nul_are_named() {
+    for (c, name) in [
+        ('\u{200b}', "the character U+200B ZERO WIDTH SPACE"),
+        ('\0', "the character U+0000 NULL"),
+    ] {
+        let rendered = diagnose(&format!("model M {{\n  joints{c} q\n}}\n"));
+        assert!(rendered.contains(name), "{rendered}");
+    }
+}
+
+/// `check` was quadratic in the number of robots (37,084 robots took
+/// 4.3 s, 69% in `memcmp` looking names up in lists). 40,000 robots on a
+/// path graph and on a ring of chains check; the time is measured in
+/// `benches/pipeline.rs`, not here.
+#[test]
+fn forty_thousand_robots_check() {
+    let text = many_robots(40_000);
+    let (_, result) = check_text("big.sync", &text, &MemoryFiles::default());
+    let checked = result.expect("checks");
+    let scenario = checked.scenario.expect("a scenario");
+    assert_eq!(scenario.robots.len(), 40_000);
+    assert_eq!(scenario.graph.edges.len(), 40_000);
+}
+
+/// `n` pendulums: a path generator over all of them, closed into a ring by
+/// a chain edge.
+pub fn many_robots(n: usize) -> String {
+    let mut text = PENDULUM.to_owned();
+    text += "scenario big {\n";
+    for i in 0..n {
+        text += &format!(
+            "  robot r{i}: Pendulum {{ m = {} kg  l = 0.{} m }}\n",
+            1 + i % 20,
+            1 + i % 9
+        );
+    }
+    let names: Vec<String> = (0..n).map(|i| format!("r{i}")).collect();
+    text += &format!("  graph path({})\n", names.join(", "));
+    text += &format!("  graph {{ r{} -- r0 }}\n", n - 1);
+    text += "  controller { gamma = 0.75  K = 6 I  beta = 40 I  H1 = 3 I  H2 = 3 I  J = 3 I }\n";
+    text += "  reference = [20 deg * sin(2 * pi * t / 1 s)]\n";
+    text += "  simulate { duration = 1 s  step = 1 ms }\n}\n";
+    text
+}
