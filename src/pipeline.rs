@@ -99,7 +99,8 @@ pub fn sim_config(simulation: &ir::Simulation, every: usize) -> SimConfig {
                 rtol: simulation.rtol,
                 atol: simulation.atol,
                 ..Dp5Options::default()
-            },
+            }
+            .bounded_for_grid(simulation.duration, simulation.step),
         },
     };
     SimConfig {

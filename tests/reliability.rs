@@ -512,3 +512,116 @@ pub fn many_robots(n: usize) -> String {
     text += "  simulate { duration = 1 s  step = 1 ms }\n}\n";
     text
 }
+
+// ------------------------------------------ item 9: dense graphs' LMIs --
+
+/// 200 one-joint robots on a complete graph were killed by the kernel at
+/// 24 GB inside the factorisation of LMI (19) (order 200). The size is now
+/// estimated first and the solve refused with `sync::lmi::too_large`,
+/// naming the order and the estimate, before anything is built.
+#[test]
+fn two_hundred_robots_on_a_complete_graph_are_refused_before_solving() {
+    let n = 200;
+    let mut text = PENDULUM.to_owned();
+    text += "scenario dense {\n";
+    for i in 0..n {
+        text += &format!(
+            "  robot r{i}: Pendulum {{ m = 1 kg est 1.1 kg in [0.9, 1.2] kg  l = 0.5 m }}\n"
+        );
+    }
+    let names: Vec<String> = (0..n).map(|i| format!("r{i}")).collect();
+    text += &format!("  graph complete({})\n", names.join(", "));
+    text += "  controller { gamma = 0.75  K = 6 I  beta = 40 I  H1 = 3 I  H2 = 3 I  J = 3 I }\n";
+    text += "  reference = [20 deg * sin(2 * pi * t / 1 s)]\n  simulate { duration = 1 s  step = 1 ms }\n}\n";
+    let (_, result) = check_text("dense.sync", &text, &MemoryFiles::default());
+    let scenario = result.expect("checks").scenario.expect("a scenario");
+    let prepared = pipeline::prepare(scenario, &PolytopeOptions::default()).expect("prepares");
+    let solutions = pipeline::solve(&prepared);
+    assert_eq!(solutions.len(), n);
+    for (i, solution) in solutions.iter().enumerate() {
+        match solution {
+            Err(e @ syncc::lmi::LmiError::TooLarge { robot, order, .. }) => {
+                assert_eq!(robot, &format!("r{i}"));
+                assert_eq!(*order, 200);
+                let message = e.to_string();
+                assert!(message.contains("LMI (19) has order 200"), "{message}");
+                assert!(
+                    message.contains("above the limit of 256.0 MiB"),
+                    "{message}"
+                );
+            }
+            other => panic!("robot {i}: expected `too_large`, found {other:?}"),
+        }
+    }
+}
+
+// ------------------------------------------- DOPRI5's bounded work --
+
+/// With `K = 1e7 I` the system is stiff: DOPRI5 crawled at steps of 2e-7 s
+/// until its 10,000,000-step budget ran out (250 s of a release build).
+/// The minimum step is now a thousandth of the output grid, so the run
+/// stops at once with "the step size fell below 1e-6 s".
+#[test]
+fn stiff_dopri5_run_stops_with_step_too_small() {
+    let source = two(
+        OK_ROBOT,
+        OK_ROBOT,
+        &tail(
+            "[20 deg * sin(2 * pi * t / 1 s)]",
+            "duration = 4 s  step = 1 ms  method = dopri5",
+        ),
+    )
+    .replace("K = 6 I", "K = 1e7 I");
+    let (_, result) = check_text("case.sync", &source, &MemoryFiles::default());
+    let scenario = result.expect("checks").scenario.expect("a scenario");
+    let prepared = pipeline::prepare(scenario, &PolytopeOptions::default()).expect("prepares");
+    let ks = vec![nalgebra::DMatrix::zeros(1, 1); 2];
+    let config = pipeline::sim_config(&prepared.scenario.simulation, 1);
+    match pipeline::simulate(&prepared, &ks, &config, None, None) {
+        Err(pipeline::PipelineError::Simulate(e)) => {
+            assert!(
+                matches!(e, syncc::simulate::SimulateError::StepTooSmall { .. }),
+                "{e:?}"
+            );
+            assert!(
+                e.to_string().starts_with("the step size fell below 1e-6 s"),
+                "{e}"
+            );
+        }
+        other => panic!("expected step_too_small, found {:?}", other.map(|_| ())),
+    }
+}
+
+/// The paper example still runs under DOPRI5 with the bounded options.
+#[test]
+fn paper_example_runs_under_bounded_dopri5() {
+    let source = PAPER.replace("method   = rk4", "method   = dopri5");
+    let (_, result) = check_text("paper.sync", &source, &MemoryFiles::default());
+    let scenario = result.expect("checks").scenario.expect("a scenario");
+    let prepared = pipeline::prepare(scenario, &PolytopeOptions::default()).expect("prepares");
+    let ks = vec![nalgebra::DMatrix::identity(2, 2) * 1.5; 3];
+    let config = pipeline::sim_config(&prepared.scenario.simulation, 1);
+    let comparison = pipeline::simulate(&prepared, &ks, &config, None, None);
+    assert!(comparison.is_ok(), "{:?}", comparison.err());
+}
+
+// ------------------------------------------ the "diverged" help --
+
+/// The help of `sync::simulate::diverged` suggested raising "the divergence
+/// bound", which no file can set; it now names settings that exist.
+#[test]
+fn diverged_help_names_real_settings() {
+    use miette::Diagnostic;
+    let e = syncc::simulate::SimulateError::Diverged {
+        robot: "a".to_owned(),
+        time: 0.5,
+        quantity: "angle of joint 1".to_owned(),
+        value: f64::NAN,
+        bound: 1e6,
+    };
+    let help = e.help().map(|h| h.to_string()).unwrap_or_default();
+    assert!(!help.contains("divergence bound"), "{help}");
+    // Both are settings of the `simulate` block (docs/language.md).
+    assert!(help.contains("`step`"), "{help}");
+    assert!(help.contains("`method = dopri5`"), "{help}");
+}

@@ -5,25 +5,29 @@
 //! Clarabel solves each stage as a conic program whose positive
 //! semidefinite cones are the LMIs: an LMI of order `m` is a cone of
 //! `d = m (m + 1) / 2` scalar rows, and its scaling block in the KKT system
-//! is dense `d x d`. The KKT matrix, its permuted copy and its LDL factor
-//! each hold that block's lower triangle (8-byte value and 8-byte index per
-//! entry), so the solve needs about `24 d^2` bytes per cone and `d^3 / 3`
-//! floating-point operations per interior-point iteration. (19) has order
-//! `(degree + 1) n`, so a dense graph makes it the largest by far. See
-//! docs/lmi-format.md, "Problem size".
+//! is dense `d x d`: the KKT matrix, its copies and its LDL factor hold it
+//! several times over, so the solve needs about `48 d^2` bytes per cone
+//! (measured, see [`BYTES_PER_BLOCK_ENTRY`]) and `d^3 / 3` floating-point
+//! operations per factorisation. (19) has order `(degree + 1) n`, so a dense
+//! graph makes it the largest by far. See docs/lmi-format.md, "Problem
+//! size".
 
 use super::error::LmiError;
 use super::input::RobotLmiInput;
 use super::program::{e18_order, e19_order};
 
 /// The largest estimated solver memory of one stage that syncc attempts,
-/// in bytes (1 GiB). With one joint this admits (19) up to order 115
-/// (degree 114); with two joints, degree 56; with six, degree 18.
-pub const MAX_SOLVE_BYTES: f64 = 1024.0 * 1024.0 * 1024.0;
+/// in bytes (256 MiB): (19) up to order 68 — one joint and degree 67, two
+/// joints and degree 33, six joints and degree 10. The time grows as
+/// `d^3`: measured on a loaded 2-core machine, order 60 took 37 s, so the
+/// limit keeps a solve near a minute.
+pub const MAX_SOLVE_BYTES: f64 = 256.0 * 1024.0 * 1024.0;
 
-/// Bytes per entry of a dense KKT block the solve keeps: three copies of
-/// the lower triangle, 16 bytes per stored entry.
-const BYTES_PER_BLOCK_ENTRY: f64 = 24.0;
+/// Bytes the solve needs per entry `d^2` of a cone's dense KKT block,
+/// calibrated on `syncc solve` of one-joint robots on complete graphs
+/// (peak resident memory 36 MB at order 40, 77 MB at 50, 151 MB at 60,
+/// against 32, 78 and 161 MB estimated).
+const BYTES_PER_BLOCK_ENTRY: f64 = 48.0;
 
 /// One stage's problem as the solver sees it.
 #[derive(Clone, Debug, PartialEq)]
@@ -134,4 +138,41 @@ fn format_bytes(bytes: f64) -> String {
         unit += 1;
     }
     format!("{value:.1} {}", UNITS[unit])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_joint(degree: usize) -> StageSize {
+        StageSize {
+            stage: 2,
+            variables: 3,
+            cones: vec![("19", e19_order(1, degree), 1), ("gain", 1, 1)],
+        }
+    }
+
+    #[test]
+    fn order_of_19_grows_with_the_degree() {
+        assert_eq!(e19_order(1, 199), 200);
+        assert_eq!(e19_order(2, 2), 6);
+        let size = one_joint(199);
+        assert_eq!(size.largest(), ("19", 200));
+        assert_eq!(size.rows(), 200 * 201 / 2 + 1);
+    }
+
+    #[test]
+    fn limit_admits_order_68_and_refuses_order_69() {
+        assert!(one_joint(67).bytes() <= MAX_SOLVE_BYTES);
+        assert!(one_joint(68).bytes() > MAX_SOLVE_BYTES);
+        // The audit's 200 robots on a complete graph: about 18 GiB.
+        assert!(one_joint(199).bytes() > 17.0 * 1024.0 * 1024.0 * 1024.0);
+    }
+
+    #[test]
+    fn bytes_are_formatted_with_binary_units() {
+        assert_eq!(format_bytes(512.0), "512.0 B");
+        assert_eq!(format_bytes(1536.0), "1.5 KiB");
+        assert_eq!(format_bytes(MAX_SOLVE_BYTES), "256.0 MiB");
+    }
 }

@@ -120,6 +120,35 @@ impl Default for Dp5Options {
     }
 }
 
+/// The smallest step [`Dp5Options::bounded_for_grid`] allows, as a fraction
+/// of the output grid's spacing: a system that needs a thousandth of it is
+/// stiff, and the explicit integrator would crawl.
+pub const MIN_STEP_PER_OUTPUT: f64 = 1e-3;
+
+/// The average number of attempted steps per output interval
+/// [`Dp5Options::bounded_for_grid`] allows (plus a fixed allowance).
+pub const STEPS_PER_OUTPUT: usize = 100;
+
+impl Dp5Options {
+    /// These options with the work bounded for a run of `duration` sampled
+    /// every `output_dt`: the minimum step raised to
+    /// [`MIN_STEP_PER_OUTPUT`]` * output_dt` and the step budget lowered to
+    /// [`STEPS_PER_OUTPUT`] per output interval, so that a stiff or
+    /// singular system ends in seconds with `step_too_small` (or
+    /// `too_many_steps`) instead of crawling for minutes.
+    pub fn bounded_for_grid(self, duration: f64, output_dt: f64) -> Self {
+        let samples = step_count(duration, output_dt);
+        let budget = samples
+            .saturating_mul(STEPS_PER_OUTPUT)
+            .saturating_add(10_000);
+        Dp5Options {
+            h_min: self.h_min.max(MIN_STEP_PER_OUTPUT * output_dt),
+            max_steps: self.max_steps.min(budget),
+            ..self
+        }
+    }
+}
+
 // Dormand–Prince 5(4) tableau.
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
