@@ -104,6 +104,21 @@ fn describe(problems: &[FrontendError]) -> String {
         .join("\n")
 }
 
+/// The examples' files as one project whose root is the docs' folder (as
+/// `syncc --root .` would see them), so that `lib/arms.sync` may import
+/// `../pendulum.sync`.
+struct DocsProject<'a>(&'a MemoryFiles);
+
+impl syncc::source::SourceLoader for DocsProject<'_> {
+    fn load(&self, path: &str) -> Result<syncc::source::LoadedSource, syncc::source::LoadFailure> {
+        self.0.load(path)
+    }
+
+    fn root(&self) -> Option<&str> {
+        Some("")
+    }
+}
+
 #[test]
 fn every_sync_example_behaves_as_tagged() {
     let blocks = blocks(DOC);
@@ -137,7 +152,7 @@ fn every_sync_example_behaves_as_tagged() {
             Some(Some(path)) => path.to_owned(),
             _ => "example.sync".to_owned(),
         };
-        let (_, result) = check_text(&name, &block.text, &files);
+        let (_, result) = check_text(&name, &block.text, &DocsProject(&files));
         match (block.tag("error"), block.tag("warning"), result) {
             (Some(code), _, Err(problems)) => {
                 let errors: Vec<&FrontendError> =
