@@ -463,7 +463,7 @@ fn name_of_128_characters_checks() {
 /// A no-break space was shown raw in "found ` `".
 #[test]
 fn no_break_space_is_named() {
-    insta::assert_snapshot!(diagnose(&format!("model\u{a0}M {{\n  joints q\n}}\n")));
+    insta::assert_snapshot!(diagnose("model\u{a0}M {\n  joints q\n}\n"));
 }
 
 /// A zero-width space and a NUL are named too.

@@ -102,7 +102,11 @@ pub enum LmiError {
     },
     /// The solve would need more memory than syncc allows (see
     /// `lmi::size`).
-    #[error("robot `{robot}`: the LMIs of stage {stage} are too large to solve: LMI ({eq}) has order {order} (degree {degree}, {joints} joints), {variables} unknowns and {rows} scalar rows; the solver would need about {estimated}, above the limit of {limit}")]
+    #[error(
+        "robot `{robot}`: the LMIs of stage {stage} are too large to solve: LMI ({eq}) has order {order} (degree {degree}, {joints} joints), {variables} unknowns and {rows} scalar rows; the solver would need about {}, above the limit of {}",
+        super::size::format_bytes(*.estimated),
+        super::size::format_bytes(super::size::MAX_SOLVE_BYTES)
+    )]
     #[diagnostic(
         code(sync::lmi::too_large),
         help("give the robot fewer neighbours (a `ring` or `path` graph instead of `complete`), or fewer joints; see docs/lmi-format.md, \"Problem size\"")
@@ -124,9 +128,7 @@ pub enum LmiError {
         variables: usize,
         /// Scalar rows of the stage's cones.
         rows: usize,
-        /// The estimated memory, formatted.
-        estimated: String,
-        /// The limit, formatted.
-        limit: String,
+        /// The estimated memory, bytes.
+        estimated: f64,
     },
 }

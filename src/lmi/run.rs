@@ -520,7 +520,6 @@ fn rename_err(e: LmiError, name: &str) -> LmiError {
             variables,
             rows,
             estimated,
-            limit,
             ..
         } => LmiError::TooLarge {
             robot: name,
@@ -532,7 +531,6 @@ fn rename_err(e: LmiError, name: &str) -> LmiError {
             variables,
             rows,
             estimated,
-            limit,
         },
         other => other,
     }

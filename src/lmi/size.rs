@@ -120,8 +120,7 @@ pub fn check_size(input: &RobotLmiInput) -> Result<(), LmiError> {
                 joints: input.n,
                 variables: size.variables,
                 rows: size.rows(),
-                estimated: format_bytes(bytes),
-                limit: format_bytes(MAX_SOLVE_BYTES),
+                estimated: bytes,
             });
         }
     }
@@ -129,7 +128,7 @@ pub fn check_size(input: &RobotLmiInput) -> Result<(), LmiError> {
 }
 
 /// `1.5 GiB`, `300.0 MiB`, `12.0 KiB`.
-fn format_bytes(bytes: f64) -> String {
+pub(crate) fn format_bytes(bytes: f64) -> String {
     const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
     let mut value = bytes;
     let mut unit = 0;
