@@ -559,16 +559,16 @@ fn two_hundred_robots_on_a_complete_graph_are_refused_before_solving() {
 
 /// With `K = 1e7 I` the system is stiff: DOPRI5 crawled at steps of 2e-7 s
 /// until its 10,000,000-step budget ran out (250 s of a release build).
-/// The minimum step is now a thousandth of the output grid, so the run
-/// stops at once with "the step size fell below 1e-6 s".
+/// The budget is now 100 attempted steps per output interval (plus 10,000),
+/// so the run stops after a bounded amount of work.
 #[test]
-fn stiff_dopri5_run_stops_with_step_too_small() {
+fn stiff_dopri5_run_stops_within_its_step_budget() {
     let source = two(
         OK_ROBOT,
         OK_ROBOT,
         &tail(
             "[20 deg * sin(2 * pi * t / 1 s)]",
-            "duration = 4 s  step = 1 ms  method = dopri5",
+            "duration = 0.2 s  step = 1 ms  method = dopri5",
         ),
     )
     .replace("K = 6 I", "K = 1e7 I");
@@ -579,16 +579,19 @@ fn stiff_dopri5_run_stops_with_step_too_small() {
     let config = pipeline::sim_config(&prepared.scenario.simulation, 1);
     match pipeline::simulate(&prepared, &ks, &config, None, None) {
         Err(pipeline::PipelineError::Simulate(e)) => {
+            // 200 output intervals: 100 * 200 + 10,000 attempted steps.
             assert!(
-                matches!(e, syncc::simulate::SimulateError::StepTooSmall { .. }),
+                matches!(
+                    e,
+                    syncc::simulate::SimulateError::TooManySteps {
+                        max_steps: 30_000,
+                        ..
+                    }
+                ),
                 "{e:?}"
             );
-            assert!(
-                e.to_string().starts_with("the step size fell below 1e-6 s"),
-                "{e}"
-            );
         }
-        other => panic!("expected step_too_small, found {:?}", other.map(|_| ())),
+        other => panic!("expected too_many_steps, found {:?}", other.map(|_| ())),
     }
 }
 
@@ -624,4 +627,118 @@ fn diverged_help_names_real_settings() {
     // Both are settings of the `simulate` block (docs/language.md).
     assert!(help.contains("`step`"), "{help}");
     assert!(help.contains("`method = dopri5`"), "{help}");
+}
+
+// -------------------------------------------- the simulator's signals --
+
+/// The simulator checks every reference evaluation, also between grid
+/// points: a reference whose velocity turns NaN at 0.5 s stops the run with
+/// `sync::simulate::reference_not_finite`, not a robot's divergence.
+#[test]
+fn simulator_blames_a_non_finite_reference_not_the_robots() {
+    use std::sync::Arc;
+    use syncc::simulate::{self, FnReference, SimConfig, SimulateError};
+    let mut net = simulate::example::paper_network(nalgebra::DMatrix::identity(2, 2));
+    net.reference = Arc::new(FnReference::new(
+        2,
+        |t: f64, r: &mut [f64], dr: &mut [f64], ddr: &mut [f64]| {
+            r.fill(0.1 * t);
+            dr.fill(if t >= 0.5 { f64::NAN } else { 0.1 });
+            ddr.fill(0.0);
+        },
+    ));
+    let config = SimConfig {
+        duration: 1.0,
+        ..SimConfig::default()
+    };
+    match simulate::compare(&net, &config, None, None) {
+        Err(SimulateError::ReferenceNotFinite {
+            time,
+            joint,
+            quantity,
+            ..
+        }) => {
+            assert!((0.5..0.501).contains(&time), "{time}");
+            assert_eq!((joint, quantity), (1, "velocity"));
+        }
+        other => panic!(
+            "expected reference_not_finite, found {:?}",
+            other.map(|_| ())
+        ),
+    }
+}
+
+// --------------------------------------------- numbers in text output --
+
+/// An initial offset of 1e-100 rad makes a pair's MSE about 1e-200, which
+/// the table printed as `0.0000`; it now shows in exponent notation, and
+/// ordinary values keep their fixed decimals.
+#[test]
+fn tiny_mse_is_printed_in_exponent_notation() {
+    let source = two(
+        "m = 1 kg  l = 0.5 m  x0 = [1e-100 rad]",
+        OK_ROBOT,
+        &tail("[0 deg]", "duration = 0.1 s  step = 1 ms"),
+    );
+    let (_, result) = check_text("case.sync", &source, &MemoryFiles::default());
+    let scenario = result.expect("checks").scenario.expect("a scenario");
+    let prepared = pipeline::prepare(scenario, &PolytopeOptions::default()).expect("prepares");
+    let ks = vec![nalgebra::DMatrix::identity(1, 1); 2];
+    let config = pipeline::sim_config(&prepared.scenario.simulation, 1);
+    let comparison = pipeline::simulate(&prepared, &ks, &config, None, None).expect("simulates");
+    let pair = &comparison.pairs[0];
+    assert!(
+        pair.mse_tracking_only > 0.0 && pair.mse_tracking_only < 1e-150,
+        "{}",
+        pair.mse_tracking_only
+    );
+    let table = comparison.to_table();
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("a-b"))
+        .expect("the pair's row");
+    assert!(!row.contains("0.0000 "), "{table}");
+    assert!(row.contains("e-"), "{table}");
+    // The robot rows keep fixed decimals for ordinary numbers.
+    assert!(
+        table.contains("0.5625") || table.contains("gamma^2"),
+        "{table}"
+    );
+}
+
+// --------------------------------------- item 5: the CLI's big thread --
+
+/// The deepest inputs each stage accepts — a 2,000-`let` chain in the
+/// model, a 511-term reference — go through the whole library pipeline
+/// (check, models, vertices, LMIs, simulation, and dropping it all) on a
+/// 2 MiB thread: nothing needs the CLI's 64 MiB worker thread.
+#[test]
+fn deepest_inputs_run_the_whole_pipeline_on_a_small_stack() {
+    let mut model = "model Deep {\n  joints q\n  param m: kg\n  let a0 = q\n".to_owned();
+    for i in 1..=2_000 {
+        model += &format!("  let a{i} = a{} + q\n", i - 1);
+    }
+    model += "  inertia = [[m * 1 m^2]]\n  coriolis = [[0]]\n  gravity = [m * 1 N m / 1 kg * sin(a2000 / 2000)]\n}\n";
+    let sum = vec!["0.01 deg"; 511].join(" + ");
+    let source = format!(
+        "{model}scenario s {{\n  robot a: Deep {{ m = 1 kg est 1.1 kg in [0.9, 1.2] kg }}\n  robot b: Deep {{ m = 1 kg }}\n{}",
+        tail(&format!("[{sum}]"), "duration = 0.05 s  step = 1 ms")
+    );
+    let worker = std::thread::Builder::new()
+        .stack_size(2 * 1024 * 1024)
+        .spawn(move || {
+            let (_, result) = check_text("deep.sync", &source, &MemoryFiles::default());
+            let scenario = result.expect("checks").scenario.expect("a scenario");
+            let prepared =
+                pipeline::prepare(scenario, &PolytopeOptions::default()).expect("prepares");
+            let solutions = pipeline::solve(&prepared);
+            let ks: Vec<_> = pipeline::gains(&solutions)
+                .into_iter()
+                .map(|k| k.unwrap_or_else(|| nalgebra::DMatrix::zeros(1, 1)))
+                .collect();
+            let config = pipeline::sim_config(&prepared.scenario.simulation, 1);
+            pipeline::simulate(&prepared, &ks, &config, None, None).is_ok()
+        })
+        .expect("spawning the worker");
+    assert_eq!(worker.join().ok(), Some(true));
 }

@@ -121,9 +121,10 @@ impl Default for Dp5Options {
 }
 
 /// The smallest step [`Dp5Options::bounded_for_grid`] allows, as a fraction
-/// of the output grid's spacing: a system that needs a thousandth of it is
-/// stiff, and the explicit integrator would crawl.
-pub const MIN_STEP_PER_OUTPUT: f64 = 1e-3;
+/// of the output grid's spacing. Steps shrink far below the grid only to
+/// cross a jump of the input (a `noise` hold boundary needs about 1e-3 of a
+/// 1 ms grid at `rtol = 1e-7`); a millionth is a singularity.
+pub const MIN_STEP_PER_OUTPUT: f64 = 1e-6;
 
 /// The average number of attempted steps per output interval
 /// [`Dp5Options::bounded_for_grid`] allows (plus a fixed allowance).
@@ -134,8 +135,8 @@ impl Dp5Options {
     /// every `output_dt`: the minimum step raised to
     /// [`MIN_STEP_PER_OUTPUT`]` * output_dt` and the step budget lowered to
     /// [`STEPS_PER_OUTPUT`] per output interval, so that a stiff or
-    /// singular system ends in seconds with `step_too_small` (or
-    /// `too_many_steps`) instead of crawling for minutes.
+    /// singular system ends in seconds with `too_many_steps` (or
+    /// `step_too_small`) instead of crawling for minutes.
     pub fn bounded_for_grid(self, duration: f64, output_dt: f64) -> Self {
         let samples = step_count(duration, output_dt);
         let budget = samples
