@@ -18,6 +18,7 @@ mod tests;
 pub use error::CheckError;
 pub use scenario::DEFAULT_MARGIN;
 
+use crate::diag::Located;
 use crate::source::{
     join_relative, stdlib_module, stdlib_modules, Origin, SourceLoader, SourceMap,
 };
@@ -48,10 +49,11 @@ impl FrontendError {
             FrontendError::Check(e) => e.span(),
         }
     }
+}
 
-    /// True for warnings.
-    pub fn is_warning(&self) -> bool {
-        matches!(self, FrontendError::Check(e) if e.is_warning())
+impl Located for FrontendError {
+    fn location(&self) -> Option<Span> {
+        Some(self.span())
     }
 }
 

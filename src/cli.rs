@@ -1,6 +1,7 @@
 //! Argument parsing, file and terminal I/O, progress, and exit codes for
 //! every subcommand. Everything else is in the library.
 
+mod error;
 mod output;
 mod run;
 
@@ -8,13 +9,13 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::io::IsTerminal;
 use std::process::ExitCode;
 use syncc::check::{self, Checked, FrontendError};
-use syncc::diag::{self, RenderOptions};
+use syncc::diag::RenderOptions;
 use syncc::lmi;
-use syncc::models::ModelError;
 use syncc::pipeline::{self, Prepared};
 use syncc::polytope::PolytopeOptions;
 use syncc::source::{SourceLoader, SourceMap};
-use syncc::span::{SourceId, Span};
+
+pub use error::{CliError, Report};
 
 /// Exit code: the input has errors (diagnostics printed).
 pub const EXIT_INPUT: u8 = 1;
@@ -233,8 +234,8 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                 vertex_limit,
                 ..PolytopeOptions::default()
             };
-            with_prepared(&file, options, &polytope, |prepared, _| {
-                output::vertices(prepared, robot.as_deref(), format)
+            with_prepared(&file, options, &polytope, |prepared, report| {
+                output::vertices(prepared, robot.as_deref(), format, report)
             })
         }
         Command::Lmi {
@@ -246,16 +247,24 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, _| output::lmi(prepared, robot.as_deref(), format, output.as_deref()),
+            |prepared, report| {
+                output::lmi(
+                    prepared,
+                    robot.as_deref(),
+                    format,
+                    output.as_deref(),
+                    report,
+                )
+            },
         ),
         Command::Solve { file, format } => with_prepared(
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, sources| {
+            |prepared, report| {
                 let solutions = pipeline::solve(prepared);
-                print_verdicts(prepared, &solutions, sources, &file, options);
-                output::solutions(&solutions, format, options)
+                print_verdicts(prepared, &solutions, report);
+                output::solutions(&solutions, format, report)
             },
         ),
         Command::Simulate {
@@ -269,7 +278,7 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, sources| {
+            |prepared, report| {
                 let request = output::SimulateRequest {
                     format,
                     csv: csv.as_deref(),
@@ -277,10 +286,9 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                     every,
                     quiet,
                 };
-                let report = |solutions: &[SolveResult]| {
-                    print_verdicts(prepared, solutions, sources, &file, options)
-                };
-                output::simulate(prepared, &request, options, &report)
+                let verdicts =
+                    |solutions: &[SolveResult]| print_verdicts(prepared, solutions, report);
+                output::simulate(prepared, &request, report, &verdicts)
             },
         ),
         Command::Run {
@@ -291,11 +299,10 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, sources| {
-                let report = |solutions: &[SolveResult]| {
-                    print_verdicts(prepared, solutions, sources, &file, options)
-                };
-                run::run(prepared, &file, output.as_deref(), quiet, options, &report)
+            |prepared, report| {
+                let verdicts =
+                    |solutions: &[SolveResult]| print_verdicts(prepared, solutions, report);
+                run::run(prepared, &file, output.as_deref(), quiet, report, &verdicts)
             },
         ),
         Command::Fmt { files, check } => files
@@ -308,14 +315,14 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
 
 /// Formats one file (in place, or only reports it with `check`).
 fn fmt_file(path: &str, check: bool, options: RenderOptions) -> u8 {
+    let mut sources = SourceMap::new();
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!(
-                "error[sync::cli::unreadable]: cannot read `{path}`: {}",
-                io_reason(&e)
-            );
-            return EXIT_INPUT;
+            return report(&sources, path, options).fail(&CliError::Unreadable {
+                path: path.to_owned(),
+                reason: io_reason(&e),
+            })
         }
     };
     match syncc::format::format_source(&text) {
@@ -327,17 +334,12 @@ fn fmt_file(path: &str, check: bool, options: RenderOptions) -> u8 {
         Ok(formatted) => {
             match output::write_atomic(std::path::Path::new(path), formatted.as_bytes()) {
                 Ok(()) => 0,
-                Err(message) => {
-                    eprintln!("error[sync::cli::write]: {message}");
-                    EXIT_INPUT
-                }
+                Err(error) => report(&sources, path, options).fail(&error),
             }
         }
         Err(error) => {
-            let mut sources = SourceMap::new();
             sources.add(path, text, syncc::source::Origin::User);
-            let problems = [FrontendError::from(error)];
-            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            report(&sources, path, options).print([&FrontendError::from(error)]);
             EXIT_INPUT
         }
     }
@@ -348,23 +350,21 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
     let text = match read_source(path) {
         Ok(t) => t,
         Err(reason) => {
-            eprintln!("error[sync::cli::unreadable]: cannot read `{path}`: {reason}");
-            return Err(EXIT_INPUT);
+            let error = CliError::Unreadable {
+                path: path.to_owned(),
+                reason,
+            };
+            return Err(report(&SourceMap::new(), path, options).fail(&error));
         }
     };
     let (sources, result) = check::check_text(path, &text, &FileLoader);
     match result {
         Ok(checked) => {
-            if !checked.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    render_frontend(&checked.warnings, &sources, path, options)
-                );
-            }
+            report(&sources, path, options).print(&checked.warnings);
             Ok((sources, checked))
         }
         Err(problems) => {
-            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            report(&sources, path, options).print(&problems);
             Err(EXIT_INPUT)
         }
     }
@@ -390,64 +390,37 @@ fn with_prepared(
     path: &str,
     options: RenderOptions,
     polytope: &PolytopeOptions,
-    then: impl FnOnce(&Prepared, &SourceMap) -> u8,
+    then: impl FnOnce(&Prepared, &Report) -> u8,
 ) -> u8 {
     let (sources, checked) = match load_checked(path, options) {
         Ok(loaded) => loaded,
         Err(code) => return code,
     };
+    let report = report(&sources, path, options);
     let Some(scenario) = checked.scenario else {
-        eprintln!(
-            "error[sync::cli::no_scenario]: `{path}` is a model library: it declares no scenario"
-        );
-        return EXIT_INPUT;
+        return report.fail(&CliError::NoScenario {
+            path: path.to_owned(),
+        });
     };
     match pipeline::prepare(scenario, polytope) {
         Ok(prepared) => {
-            if !prepared.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    render_models(&prepared.warnings, &sources, path, options)
-                );
-            }
-            then(&prepared, &sources)
+            report.print(&prepared.warnings);
+            then(&prepared, &report)
         }
         Err(problems) => {
-            eprint!("{}", render_models(&problems, &sources, path, options));
+            report.print(&problems);
             EXIT_INPUT
         }
     }
 }
 
-fn render_frontend(
-    problems: &[FrontendError],
-    sources: &SourceMap,
-    path: &str,
-    options: RenderOptions,
-) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn miette::Diagnostic, p.span()))
-        .collect();
-    diag::render(&items, sources, path, options)
-}
-
-fn render_models(
-    problems: &[ModelError],
-    sources: &SourceMap,
-    path: &str,
-    options: RenderOptions,
-) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| {
-            (
-                p as &dyn miette::Diagnostic,
-                p.span().unwrap_or(Span::file_start(SourceId(0))),
-            )
-        })
-        .collect();
-    diag::render(&items, sources, path, options)
+/// Diagnostics of the run on `path` that read `sources`.
+fn report<'a>(sources: &'a SourceMap, path: &'a str, options: RenderOptions) -> Report<'a> {
+    Report {
+        sources,
+        subject: path,
+        options,
+    }
 }
 
 /// One robot's LMI result.
@@ -455,38 +428,6 @@ pub type SolveResult = Result<lmi::RobotSolution, lmi::LmiError>;
 
 /// Prints, as diagnostics pointing at the scenario, why robots' LMIs are
 /// violated or infeasible.
-fn print_verdicts(
-    prepared: &Prepared,
-    solutions: &[SolveResult],
-    sources: &SourceMap,
-    path: &str,
-    options: RenderOptions,
-) {
-    let verdicts = pipeline::verdicts(prepared, solutions);
-    if verdicts.is_empty() {
-        return;
-    }
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = verdicts
-        .iter()
-        .map(|v| (v as &dyn miette::Diagnostic, v.span()))
-        .collect();
-    eprint!("{}", diag::render(&items, sources, path, options));
-}
-
-/// Renders LMI-stage errors (no source spans).
-pub fn render_lmi_error(error: &lmi::LmiError, options: RenderOptions) -> String {
-    let handler = if options.color {
-        miette::GraphicalReportHandler::new()
-    } else {
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-    };
-    let mut out = String::new();
-    if handler
-        .with_width(options.width)
-        .render_report(&mut out, error)
-        .is_err()
-    {
-        out = error.to_string();
-    }
-    out
+fn print_verdicts(prepared: &Prepared, solutions: &[SolveResult], report: &Report) {
+    report.print(&pipeline::verdicts(prepared, solutions));
 }

@@ -24,7 +24,7 @@ pub mod standard;
 pub use emit::{
     parse_sdpa, program_json, program_sdpa, program_text, stage_json, stage_sdpa, stage_text,
 };
-pub use error::LmiError;
+pub use error::{LmiError, SolverFailure};
 pub use input::{
     Objective, RobotLmiInput, VertexInput, DEFAULT_GAIN_CAP, DEFAULT_MARGIN, DEFAULT_SLACK_CAP,
     GAIN_BACKOFF, GAMMA_BACKOFF,

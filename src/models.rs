@@ -66,19 +66,13 @@ impl SymbolicModel {
                             .collect::<Result<Vec<_>, _>>()
                     })
                     .collect::<Result<Vec<_>, _>>()?;
-                SymMatrix::from_rows(rows).map_err(|e| ModelError::Symbolic {
-                    model: model.name.clone(),
-                    detail: e.to_string(),
-                })
+                SymMatrix::from_rows(rows).map_err(|e| symbolic_error(model, e))
             };
         let inertia = matrix(&mut pool, &model.inertia)?;
         let coriolis = match &model.coriolis {
             ir::Coriolis::Explicit { entries, .. } => matrix(&mut pool, entries)?,
             ir::Coriolis::Auto(_) => symbolic::christoffel_coriolis(&mut pool, &inertia, n)
-                .map_err(|e| ModelError::Symbolic {
-                    model: model.name.clone(),
-                    detail: e.to_string(),
-                })?,
+                .map_err(|e| symbolic_error(model, e))?,
         };
         let mut lowering = Lowering::default();
         let gravity = match &model.gravity {
@@ -102,9 +96,14 @@ impl SymbolicModel {
         })
     }
 
-    /// Compiles A, B and C with the parameters fixed to `values` into a
-    /// manipulator the simulator can evaluate.
-    pub fn compile(&self, values: &[f64], model: &str) -> Result<CompiledManipulator, ModelError> {
+    /// Compiles A, B and C of `model` (the model this one was lowered
+    /// from) with the parameters fixed to `values` into a manipulator the
+    /// simulator can evaluate.
+    pub fn compile(
+        &self,
+        values: &[f64],
+        model: &ir::Model,
+    ) -> Result<CompiledManipulator, ModelError> {
         let mut pool = self.pool.clone();
         let bound: Vec<Option<f64>> = values.iter().map(|v| Some(*v)).collect();
         let mut outputs: Vec<ExprId> =
@@ -119,10 +118,7 @@ impl SymbolicModel {
         }
         let n = self.joints as u32;
         let inputs: Vec<Var> = (0..n).map(Var::Q).chain((0..n).map(Var::Dq)).collect();
-        let tape = Tape::compile(&pool, &outputs, &inputs).map_err(|e| ModelError::Symbolic {
-            model: model.to_owned(),
-            detail: e.to_string(),
-        })?;
+        let tape = Tape::compile(&pool, &outputs, &inputs).map_err(|e| symbolic_error(model, e))?;
         Ok(CompiledManipulator::new(tape, self.joints))
     }
 }
@@ -194,6 +190,15 @@ impl Lowering {
         };
         self.memo.insert(key, id);
         Ok(id)
+    }
+}
+
+/// A symbolic failure while lowering or compiling `model`.
+fn symbolic_error(model: &ir::Model, error: symbolic::SymbolicError) -> ModelError {
+    ModelError::Symbolic {
+        span: Some(model.span),
+        what: format!("model `{}`", model.name),
+        error,
     }
 }
 
@@ -271,27 +276,25 @@ pub fn check_skew_symmetry(
                 value: witness.residual,
             })
         }
-        Err(e) => Some(ModelError::Symbolic {
-            model: model.name.clone(),
-            detail: e.to_string(),
-        }),
+        Err(e) => Some(symbolic_error(model, e)),
     }
 }
 
 /// The positive definiteness of the inertia over one robot's uncertainty
-/// box and every joint angle (within its limits).
+/// box and every joint angle (within its limits), on the vertex set built
+/// with `options` (so that it fails, if at all, as [`robot_polytope`] does).
 pub fn check_robot(
     sym: &SymbolicModel,
     model: &ir::Model,
     robot: &ir::Robot,
+    options: &PolytopeOptions,
 ) -> Option<ModelError> {
     let ubox = uncertainty_box(robot);
-    match polytope::check_positive_definite(
-        &sym.pool,
-        &sym.inertia,
-        &ubox,
-        &polytope::PdOptions::default(),
-    ) {
+    let options = polytope::PdOptions {
+        polytope: options.clone(),
+        ..polytope::PdOptions::default()
+    };
+    match polytope::check_positive_definite(&sym.pool, &sym.inertia, &ubox, &options) {
         Ok(polytope::PdCheck::PositiveDefinite { .. }) => None,
         Ok(polytope::PdCheck::NotPositiveDefinite {
             point,
@@ -313,10 +316,10 @@ pub fn check_robot(
             vertex,
             min_eigenvalue,
         }),
-        Err(e) => Some(ModelError::Polytope {
+        Err(error) => Some(ModelError::Polytope {
             span: robot.span,
             robot: robot.name.clone(),
-            detail: e.to_string(),
+            error,
         }),
     }
 }
@@ -345,10 +348,10 @@ pub fn robot_polytope(
     options: &PolytopeOptions,
 ) -> Result<Polytope, ModelError> {
     polytope::build_polytope(&sym.pool, &sym.inertia, &uncertainty_box(robot), options).map_err(
-        |e| ModelError::Polytope {
+        |error| ModelError::Polytope {
             span: robot.span,
             robot: robot.name.clone(),
-            detail: e.to_string(),
+            error,
         },
     )
 }
@@ -401,13 +404,13 @@ pub fn network(
 ) -> Result<Network, ModelError> {
     let mut robots = Vec::with_capacity(scenario.robots.len());
     for (i, robot) in scenario.robots.iter().enumerate() {
-        let model_name = scenario
-            .models
-            .get(robot.model)
-            .map_or("?", |m| m.name.as_str());
-        let sym = symbolic.get(robot.model).ok_or(ModelError::NoiseInModel)?;
-        let plant = sym.compile(&param_values(robot, true), model_name)?;
-        let model = sym.compile(&param_values(robot, false), model_name)?;
+        let (Some(sym), Some(ir_model)) =
+            (symbolic.get(robot.model), scenario.models.get(robot.model))
+        else {
+            return Err(ModelError::NoiseInModel);
+        };
+        let plant = sym.compile(&param_values(robot, true), ir_model)?;
+        let model = sym.compile(&param_values(robot, false), ir_model)?;
         let c = &robot.controller;
         let disturbance: Option<Arc<dyn Disturbance>> = if robot.disturbance.is_empty() {
             None
@@ -570,9 +573,10 @@ impl CompiledReference {
         let ddr: Vec<ExprId> = dr.iter().map(|&e| pool.diff(e, Var::Time)).collect();
         let outputs: Vec<ExprId> = r.iter().chain(&dr).chain(&ddr).copied().collect();
         let tape =
-            Tape::compile(&pool, &outputs, &[Var::Time]).map_err(|e| ModelError::Symbolic {
-                model: "reference".to_owned(),
-                detail: e.to_string(),
+            Tape::compile(&pool, &outputs, &[Var::Time]).map_err(|error| ModelError::Symbolic {
+                span: None,
+                what: "the reference".to_owned(),
+                error,
             })?;
         Ok(CompiledReference {
             shared: SharedTape::new(tape),

@@ -2,6 +2,7 @@
 //! their checks per robot, vertex sets, LMI inputs, the solve, and the two
 //! closed-loop simulations. Pure functions on data; the CLI does the I/O.
 
+use crate::diag::Located;
 use crate::ir;
 use crate::lmi::{self, RobotLmiInput, RobotSolution, SolveOptions};
 use crate::models::{self, ModelError, SymbolicModel};
@@ -50,7 +51,14 @@ pub fn prepare(
     }
     for (i, robot) in scenario.robots.iter().enumerate() {
         let (sym, model) = (&symbolic[robot.model], &scenario.models[robot.model]);
-        problems.extend(models::check_robot(sym, model, robot));
+        // The check builds the same vertex set: when that fails, it is
+        // reported once.
+        let checked = models::check_robot(sym, model, robot, options);
+        let unbuildable = matches!(checked, Some(ModelError::Polytope { .. }));
+        problems.extend(checked);
+        if unbuildable {
+            continue;
+        }
         match models::robot_polytope(sym, robot, options) {
             Ok(p) => {
                 inputs.push(models::lmi_input(robot, scenario.graph.degree(i), &p));
@@ -137,6 +145,15 @@ pub enum PipelineError {
     Simulate(simulate::SimulateError),
 }
 
+impl Located for PipelineError {
+    fn location(&self) -> Option<crate::span::Span> {
+        match self {
+            PipelineError::Model(e) => e.location(),
+            PipelineError::Simulate(e) => e.location(),
+        }
+    }
+}
+
 /// The LMI stage's verdict on a robot that is not certified, as a
 /// diagnostic pointing at the scenario: which LMI fails or carries the
 /// infeasibility, by how much, and the setting to change.
@@ -187,12 +204,11 @@ pub enum Verdict {
     },
 }
 
-impl Verdict {
-    /// The main span.
-    pub fn span(&self) -> crate::span::Span {
+impl Located for Verdict {
+    fn location(&self) -> Option<crate::span::Span> {
         match self {
             Verdict::Violated { robot_span, .. } | Verdict::Infeasible { robot_span, .. } => {
-                *robot_span
+                Some(*robot_span)
             }
         }
     }

@@ -368,12 +368,12 @@ fn base_atom(
         },
         Sym::Opaque(id) => {
             let text = pool.display(id);
-            let r = pool.eval_interval(id, &ubox.interval_env()).map_err(|e| {
-                PolytopeError::AtomRange {
+            let r = pool
+                .eval_interval(id, &ubox.interval_env())
+                .map_err(|error| PolytopeError::AtomEnclosure {
                     atom: text.clone(),
-                    reason: e.to_string(),
-                }
-            })?;
+                    error,
+                })?;
             if !r.is_bounded() {
                 return Err(PolytopeError::AtomRange {
                     atom: text,

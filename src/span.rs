@@ -78,3 +78,38 @@ impl<T> Spanned<T> {
         Spanned { node, span }
     }
 }
+
+/// Declares an error enum whose every variant is a struct variant with a
+/// `span: Span` field, its main span, and gives the enum
+/// `pub fn span(&self) -> Span`. The span is data on each variant; the
+/// accessor is generated, so it cannot miss one (a variant without `span`
+/// does not compile).
+macro_rules! spanned_enum {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident {
+            $(
+                $(#[$variant_meta:meta])*
+                $variant:ident { $($fields:tt)* }
+            ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        $vis enum $name {
+            $(
+                $(#[$variant_meta])*
+                $variant { $($fields)* },
+            )*
+        }
+
+        impl $name {
+            /// The main span: where the problem is reported.
+            pub fn span(&self) -> $crate::span::Span {
+                match self {
+                    $( $name::$variant { span, .. } => *span, )*
+                }
+            }
+        }
+    };
+}
+pub(crate) use spanned_enum;

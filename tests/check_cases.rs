@@ -3,7 +3,7 @@
 //! snapshotted together with the source.
 
 use syncc::check::{check_text, summary};
-use syncc::diag::{render, RenderOptions};
+use syncc::diag::{render_all, RenderOptions};
 use syncc::source::MemoryFiles;
 
 #[test]
@@ -21,13 +21,7 @@ fn check_cases() {
         };
         let rendered = match &result {
             Ok(checked) => summary(checked, name),
-            Err(problems) => {
-                let items: Vec<(&dyn miette::Diagnostic, syncc::span::Span)> = problems
-                    .iter()
-                    .map(|p| (p as &dyn miette::Diagnostic, p.span()))
-                    .collect();
-                render(&items, &sources, name, options)
-            }
+            Err(problems) => render_all(problems, &sources, name, options),
         };
         insta::assert_snapshot!(format!("{text}\n-----\n{rendered}"));
     });

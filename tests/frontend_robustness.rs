@@ -19,7 +19,7 @@ use proptest::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::process::Command;
 use syncc::check::{check_text, summary, FrontendError};
-use syncc::diag::{render, RenderOptions};
+use syncc::diag::{render_all, Located, RenderOptions};
 use syncc::source::{MemoryFiles, SourceMap};
 use syncc::span::{SourceId, Span};
 use syncc::syntax::{SyntaxError, MAX_SOURCE_BYTES};
@@ -209,12 +209,8 @@ fn verify_render(
     sources: &SourceMap,
     codes: &[String],
 ) -> Result<(), String> {
-    let items: Vec<(&dyn Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn Diagnostic, p.span()))
-        .collect();
     let rendered = catch_unwind(AssertUnwindSafe(|| {
-        render(&items, sources, "case.sync", RenderOptions::default())
+        render_all(problems, sources, "case.sync", RenderOptions::default())
     }))
     .map_err(|_| "rendering the diagnostics panicked".to_owned())?;
     if !rendered.contains("case.sync") {
@@ -1654,11 +1650,7 @@ fn model_declared_again_after_an_import_is_a_clean_error() {
                     .is_some_and(|c| c.to_string() == "sync::check::duplicate_model")
             })
             .unwrap_or_else(|| panic!("no duplicate_model in {problems:?}"));
-        let items: Vec<(&dyn Diagnostic, Span)> = problems
-            .iter()
-            .map(|p| (p as &dyn Diagnostic, p.span()))
-            .collect();
-        let rendered = render(&items, &sources, "case.sync", RenderOptions::default());
+        let rendered = render_all(&problems, &sources, "case.sync", RenderOptions::default());
         assert!(
             rendered.contains("sync::check::duplicate_model"),
             "{rendered}"
@@ -1841,14 +1833,10 @@ fn any_render_width_renders() {
         .expect("reading the case");
     let (sources, result) = check_text("case.sync", &text, &MemoryFiles::default());
     let problems = result.expect_err("the case is malformed");
-    let items: Vec<(&dyn Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn Diagnostic, p.span()))
-        .collect();
     for width in [0, 1, 2, 10, 80, 100_000, usize::MAX] {
         for color in [false, true] {
-            let rendered = render(
-                &items,
+            let rendered = render_all(
+                &problems,
                 &sources,
                 "case.sync",
                 RenderOptions { width, color },

@@ -16,6 +16,7 @@
 
 use miette::Diagnostic;
 use syncc::check::{check_text, FrontendError};
+use syncc::diag::Located;
 use syncc::source::MemoryFiles;
 use syncc::span::SourceId;
 

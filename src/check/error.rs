@@ -7,6 +7,7 @@ use crate::units::Dim;
 use miette::Diagnostic;
 use thiserror::Error;
 
+crate::span::spanned_enum! {
 /// A problem found while resolving and checking a scenario.
 #[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
 pub enum CheckError {
@@ -340,7 +341,7 @@ pub enum CheckError {
     OperandUnits {
         /// The left operand.
         #[label("{left}")]
-        lhs: Span,
+        span: Span,
         /// The right operand.
         #[label("{right}")]
         rhs: Span,
@@ -883,74 +884,12 @@ pub enum CheckError {
         duration: f64,
     },
 }
+}
 
-impl CheckError {
-    /// True for warnings (which fail `check` only with `--deny-warnings`).
-    pub fn is_warning(&self) -> bool {
-        self.severity() == Some(miette::Severity::Warning)
-    }
-
-    /// The main span, for sorting.
-    pub fn span(&self) -> Span {
-        use CheckError::*;
-        match self {
-            UnknownName { span, .. }
-            | UnknownModel { span, .. }
-            | UnknownRobot { span, .. }
-            | UnknownParameter { span, .. }
-            | UnknownSetting { span, .. }
-            | UnknownFunction { span, .. }
-            | UnknownJoint { span, .. }
-            | UnknownWord { span, .. }
-            | UnknownGenerator { span, .. }
-            | Duplicate { span, .. }
-            | ModelDefinedElsewhere { span, .. }
-            | TooDeep { span, .. }
-            | ReservedName { span, .. }
-            | UnknownModule { span, .. }
-            | UnknownImport { span, .. }
-            | BadUsePath { span, .. }
-            | MissingFile { span, .. }
-            | ImportCycle { span, .. }
-            | ImportedScenario { span, .. }
-            | ScenarioCount { span, .. }
-            | UnitMismatch { span, .. }
-            | MissingUnit { span, .. }
-            | FunctionUnits { span, .. }
-            | BadPower { span, .. }
-            | NotConstant { span, .. }
-            | VelocityDependence { span, .. }
-            | BadDerivative { span, .. }
-            | NotFinite { span, .. }
-            | Arity { span, .. }
-            | MisplacedFunction { span, .. }
-            | ShapeMismatch { span, .. }
-            | MatrixOperation { span, .. }
-            | JointCount { span, .. }
-            | MissingParameter { span, .. }
-            | MissingDefinition { span, .. }
-            | MissingItem { span, .. }
-            | MissingSetting { span, .. }
-            | NotSupported { span, .. }
-            | InvertedInterval { span, .. }
-            | DegenerateInterval { span, .. }
-            | EstimateOutside { span, .. }
-            | TrueValueOutside { span, .. }
-            | NonPositive { span, .. }
-            | InitialOutsideLimits { span, .. }
-            | GammaNotPositive { span, .. }
-            | NotPositiveDefinite { span, .. }
-            | SettingNotPositive { span, .. }
-            | SelfLoop { span, .. }
-            | DuplicateEdge { span, .. }
-            | IsolatedRobot { span, .. }
-            | Disconnected { span, .. }
-            | GeneratorSize { span, .. }
-            | AsymmetricInertia { span, .. }
-            | AutoNeeds { span, .. }
-            | StepTooLarge { span, .. } => *span,
-            OperandUnits { lhs, .. } => *lhs,
-        }
+/// Warnings (severity `Warning`) fail `check` only with `--deny-warnings`.
+impl crate::diag::Located for CheckError {
+    fn location(&self) -> Option<Span> {
+        Some(self.span())
     }
 }
 

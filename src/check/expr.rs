@@ -423,7 +423,7 @@ impl Checker<'_> {
                     b.dim
                 } else {
                     self.errors.push(CheckError::OperandUnits {
-                        lhs: a.span,
+                        span: a.span,
                         rhs: b.span,
                         op: op.symbol(),
                         left: a.dim,

@@ -4,6 +4,7 @@
 
 use super::error::{one_of, suggest, CheckError};
 use super::expr::{Checker, Scope, Typed};
+use crate::diag::Located;
 use crate::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
 use crate::span::Span;
 use crate::syntax::ast::{

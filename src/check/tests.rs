@@ -2,8 +2,8 @@
 //! the source inline, rendered without colour at width 80; each snapshot
 //! holds the source and the output together.
 
-use crate::check::{check_text, FrontendError};
-use crate::diag::{render, RenderOptions};
+use crate::check::check_text;
+use crate::diag::{render_all, RenderOptions};
 use crate::source::MemoryFiles;
 
 /// A one-joint pendulum model, so that each case stays short.
@@ -32,22 +32,10 @@ fn diagnose_with(source: &str, files: &[(&str, &str)]) -> String {
     };
     let rendered = match &result {
         Ok(checked) if checked.warnings.is_empty() => crate::check::summary(checked, "case.sync"),
-        Ok(checked) => render_all(&checked.warnings, &sources, options),
-        Err(problems) => render_all(problems, &sources, options),
+        Ok(checked) => render_all(&checked.warnings, &sources, "case.sync", options),
+        Err(problems) => render_all(problems, &sources, "case.sync", options),
     };
     format!("{source}\n-----\n{rendered}")
-}
-
-fn render_all(
-    problems: &[FrontendError],
-    sources: &crate::source::SourceMap,
-    options: RenderOptions,
-) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, crate::span::Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn miette::Diagnostic, p.span()))
-        .collect();
-    render(&items, sources, "case.sync", options)
 }
 
 fn diagnose(source: &str) -> String {

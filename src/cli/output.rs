@@ -1,28 +1,23 @@
 //! The `vertices`, `lmi`, `solve` and `simulate` subcommands' output, and
 //! atomic file writing (temporary name, then rename).
 
-use super::{render_lmi_error, Format, LmiFormat, EXIT_INPUT, EXIT_LMI, EXIT_SIMULATION};
+use super::{CliError, Format, LmiFormat, Report, EXIT_LMI, EXIT_SIMULATION};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
-use syncc::diag::RenderOptions;
 use syncc::lmi::{self, RobotSolution, SolveOptions};
 use syncc::pipeline::{self, Prepared};
 use syncc::simulate::{self, Comparison, Controller, CsvSink, MemorySink, Tee, TrajectorySink};
 
 /// Writes `contents` to `path` through a temporary file in the same folder
 /// and a rename, so that `path` is never left half-written.
-pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<(), CliError> {
     let tmp = temporary_name(path);
     let result = std::fs::File::create(&tmp)
         .and_then(|mut f| f.write_all(contents).and_then(|()| f.sync_all()))
         .and_then(|()| std::fs::rename(&tmp, path));
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(format!(
-            "cannot write `{}`: {}",
-            path.display(),
-            super::io_reason(&e)
-        ));
+        return Err(CliError::write(path, &e));
     }
     Ok(())
 }
@@ -33,35 +28,30 @@ pub fn temporary_name(path: &std::path::Path) -> std::path::PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-fn fail(message: &str) -> u8 {
-    eprintln!("error[sync::cli::write]: {message}");
-    EXIT_INPUT
-}
-
 /// The robots selected by `--robot` (all when `None`), or an error.
-fn selected(prepared: &Prepared, robot: Option<&str>) -> Result<Vec<usize>, u8> {
+fn selected(prepared: &Prepared, robot: Option<&str>) -> Result<Vec<usize>, CliError> {
     let robots = &prepared.scenario.robots;
     match robot {
         None => Ok((0..robots.len()).collect()),
         Some(name) => match robots.iter().position(|r| r.name == name) {
             Some(i) => Ok(vec![i]),
-            None => {
-                let names: Vec<&str> = robots.iter().map(|r| r.name.as_str()).collect();
-                eprintln!(
-                    "error[sync::cli::unknown_robot]: no robot `{name}` in the scenario\n  help: {}",
-                    syncc::check::error::suggest(name, names.iter().copied(), "")
-                );
-                Err(EXIT_INPUT)
-            }
+            None => Err(CliError::UnknownRobot {
+                name: name.to_owned(),
+                help: syncc::check::error::suggest(
+                    name,
+                    robots.iter().map(|r| r.name.as_str()),
+                    "",
+                ),
+            }),
         },
     }
 }
 
 /// `syncc vertices`.
-pub fn vertices(prepared: &Prepared, robot: Option<&str>, format: Format) -> u8 {
+pub fn vertices(prepared: &Prepared, robot: Option<&str>, format: Format, report: &Report) -> u8 {
     let chosen = match selected(prepared, robot) {
         Ok(c) => c,
-        Err(code) => return code,
+        Err(e) => return report.fail(&e),
     };
     match format {
         Format::Text => print!("{}", vertices_text(prepared, &chosen)),
@@ -105,17 +95,18 @@ pub fn lmi(
     robot: Option<&str>,
     format: LmiFormat,
     output: Option<&str>,
+    report: &Report,
 ) -> u8 {
     let chosen = match selected(prepared, robot) {
         Ok(c) => c,
-        Err(code) => return code,
+        Err(e) => return report.fail(&e),
     };
     let mut programs = Vec::with_capacity(chosen.len());
     for &i in &chosen {
         match lmi::build_program(&prepared.inputs[i], SolveOptions::default()) {
             Ok(p) => programs.push((i, p)),
             Err(e) => {
-                eprint!("{}", render_lmi_error(&e, RenderOptions::default()));
+                report.print([&e]);
                 return EXIT_LMI;
             }
         }
@@ -136,15 +127,11 @@ pub fn lmi(
             if let Some(folder) = output {
                 let folder = std::path::Path::new(folder);
                 if let Err(e) = std::fs::create_dir_all(folder) {
-                    return fail(&format!(
-                        "cannot create `{}`: {}",
-                        folder.display(),
-                        super::io_reason(&e)
-                    ));
+                    return report.fail(&CliError::write(folder, &e));
                 }
                 for (name, contents) in &files {
                     if let Err(e) = write_atomic(&folder.join(name), contents.as_bytes()) {
-                        return fail(&e);
+                        return report.fail(&e);
                     }
                 }
                 return 0;
@@ -159,7 +146,7 @@ pub fn lmi(
     match output {
         Some(path) => match write_atomic(std::path::Path::new(path), text.as_bytes()) {
             Ok(()) => 0,
-            Err(e) => fail(&e),
+            Err(e) => report.fail(&e),
         },
         None => {
             print!("{text}");
@@ -189,9 +176,10 @@ pub fn sdpa_files(
 pub fn solutions(
     solutions: &[Result<RobotSolution, lmi::LmiError>],
     format: Format,
-    options: RenderOptions,
+    report: &Report,
 ) -> u8 {
     let mut ok = Vec::with_capacity(solutions.len());
+    let mut failed = Vec::new();
     let mut code = 0;
     for s in solutions {
         match s {
@@ -202,11 +190,12 @@ pub fn solutions(
                 ok.push(s.clone());
             }
             Err(e) => {
-                eprint!("{}", render_lmi_error(e, options));
+                failed.push(e);
                 code = EXIT_LMI;
             }
         }
     }
+    report.print(failed);
     match format {
         Format::Text => print!("{}", lmi::solutions_text(&ok)),
         Format::Json => println!("{}", pretty(&lmi::solutions_json(&ok))),
@@ -233,25 +222,25 @@ pub struct SimulateRequest<'a> {
 pub fn gains_or_exit(
     solutions: &[Result<RobotSolution, lmi::LmiError>],
     prepared: &Prepared,
-    options: RenderOptions,
+    report: &Report,
 ) -> Result<Vec<nalgebra::DMatrix<f64>>, u8> {
     let gains = pipeline::gains(solutions);
     let mut missing = Vec::new();
+    let mut failed = Vec::new();
     for (i, g) in gains.iter().enumerate() {
         if g.is_none() {
-            missing.push(prepared.scenario.robots[i].name.clone());
+            missing.push(prepared.scenario.robots[i].name.as_str());
             match &solutions[i] {
-                Err(e) => eprint!("{}", render_lmi_error(e, options)),
+                Err(e) => failed.push(e),
                 Ok(s) => eprint!("{}", s.to_text()),
             }
         }
     }
     if !missing.is_empty() {
-        eprintln!(
-            "error[sync::cli::no_gains]: cannot simulate the synchronised loop: no synchronising gain for {}\n  help: run `syncc solve` to see why the LMIs fail, or fix `Ks` in the controller",
-            missing.join(", ")
-        );
-        return Err(EXIT_LMI);
+        report.print(failed);
+        return Err(report.fail(&CliError::NoGains {
+            robots: syncc::diag::bounded_list(missing),
+        }));
     }
     Ok(gains.into_iter().flatten().collect())
 }
@@ -279,7 +268,7 @@ pub fn run_simulation(
     csv: Option<&mut dyn Write>,
     figure: bool,
     quiet: bool,
-) -> Result<(Comparison, Option<String>), String> {
+) -> Result<(Comparison, Option<String>), pipeline::PipelineError> {
     let config = pipeline::sim_config(&prepared.scenario.simulation, every);
     let bar = progress_bar(quiet);
     let report = |f: f64| {
@@ -305,7 +294,7 @@ pub fn run_simulation(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let comparison = result.map_err(|e| render_diagnostic(&e))?;
+    let comparison = result?;
     let svg = if figure {
         let runs: Vec<&simulate::Trajectory> = [Controller::TrackingOnly, Controller::Synchronised]
             .iter()
@@ -315,43 +304,36 @@ pub fn run_simulation(
             "{}: synchronisation error |e_i - e_j|",
             prepared.scenario.name
         );
-        Some(simulate::plot_svg(&runs, &title, 900, 600).map_err(|e| render_diagnostic(&e))?)
+        Some(
+            simulate::plot_svg(&runs, &title, 900, 600)
+                .map_err(pipeline::PipelineError::Simulate)?,
+        )
     } else {
         None
     };
     Ok((comparison, svg))
 }
 
-/// Renders any diagnostic without source code.
-pub fn render_diagnostic(e: &dyn miette::Diagnostic) -> String {
-    let handler =
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor());
-    let mut out = String::new();
-    if handler.render_report(&mut out, e).is_err() {
-        out = e.to_string();
-    }
-    out
-}
-
 /// `syncc simulate`.
 pub fn simulate(
     prepared: &Prepared,
     request: &SimulateRequest<'_>,
-    options: RenderOptions,
-    report: &dyn Fn(&[super::SolveResult]),
+    report: &Report,
+    verdicts: &dyn Fn(&[super::SolveResult]),
 ) -> u8 {
     let solutions = pipeline::solve(prepared);
-    report(&solutions);
-    let gains = match gains_or_exit(&solutions, prepared, options) {
+    verdicts(&solutions);
+    let gains = match gains_or_exit(&solutions, prepared, report) {
         Ok(g) => g,
         Err(code) => return code,
     };
     let mut csv_file = None;
     if let Some(path) = request.csv {
-        let tmp = temporary_name(std::path::Path::new(path));
+        let path = std::path::Path::new(path);
+        let tmp = temporary_name(path);
         match std::fs::File::create(&tmp) {
             Ok(f) => csv_file = Some((std::io::BufWriter::new(f), tmp)),
-            Err(e) => return fail(&format!("cannot write `{path}`: {}", super::io_reason(&e))),
+            Err(e) => return report.fail(&CliError::write(path, &e)),
         }
     }
     let result = run_simulation(
@@ -364,11 +346,11 @@ pub fn simulate(
     );
     let (comparison, svg) = match result {
         Ok(r) => r,
-        Err(message) => {
+        Err(error) => {
             if let Some((_, tmp)) = csv_file {
                 let _ = std::fs::remove_file(tmp);
             }
-            eprint!("{message}");
+            report.print([&error]);
             return EXIT_SIMULATION;
         }
     };
@@ -376,12 +358,12 @@ pub fn simulate(
         let finished = writer.flush().and_then(|()| std::fs::rename(&tmp, path));
         if let Err(e) = finished {
             let _ = std::fs::remove_file(&tmp);
-            return fail(&format!("cannot write `{path}`: {}", super::io_reason(&e)));
+            return report.fail(&CliError::write(std::path::Path::new(path), &e));
         }
     }
     if let (Some(svg), Some(path)) = (svg, request.plot) {
         if let Err(e) = write_atomic(std::path::Path::new(path), svg.as_bytes()) {
-            return fail(&e);
+            return report.fail(&e);
         }
     }
     match request.format {

@@ -7,11 +7,10 @@
 //! one file that differs between runs of the same input.
 
 use super::output::{self, pretty};
-use super::{EXIT_INPUT, EXIT_LMI, EXIT_SIMULATION};
+use super::{CliError, Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use syncc::diag::RenderOptions;
 use syncc::lmi::{self, SolveOptions};
 use syncc::pipeline::{self, Prepared};
 
@@ -21,8 +20,8 @@ pub fn run(
     file: &str,
     output: Option<&str>,
     quiet: bool,
-    options: RenderOptions,
-    report: &dyn Fn(&[super::SolveResult]),
+    report: &Report,
+    verdicts: &dyn Fn(&[super::SolveResult]),
 ) -> u8 {
     let name = &prepared.scenario.name;
     let target = output.map_or_else(|| Path::new("out").join(name), PathBuf::from);
@@ -34,7 +33,7 @@ pub fn run(
         match lmi::build_program(input, SolveOptions::default()) {
             Ok(p) => programs.push((i, p)),
             Err(e) => {
-                eprint!("{}", super::render_lmi_error(&e, options));
+                report.print([&e]);
                 return EXIT_LMI;
             }
         }
@@ -44,11 +43,11 @@ pub fn run(
     let started = Instant::now();
     let solutions = pipeline::solve(prepared);
     timings.push(("solve and certify", started.elapsed()));
-    report(&solutions);
+    verdicts(&solutions);
     let certified = solutions
         .iter()
         .all(|s| matches!(s, Ok(s) if !s.status.is_failure()));
-    let gains = match output::gains_or_exit(&solutions, prepared, options) {
+    let gains = match output::gains_or_exit(&solutions, prepared, report) {
         Ok(g) => g,
         Err(code) => return code,
     };
@@ -58,8 +57,8 @@ pub fn run(
     let (comparison, svg) =
         match output::run_simulation(prepared, &gains, 10, Some(&mut csv), true, quiet) {
             Ok((c, svg)) => (c, svg.unwrap_or_default()),
-            Err(message) => {
-                eprint!("{message}");
+            Err(error) => {
+                report.print([&error]);
                 return EXIT_SIMULATION;
             }
         };
@@ -120,9 +119,8 @@ pub fn run(
     }
     files.push(("timings.txt".to_owned(), timing_text.into_bytes()));
 
-    if let Err(message) = replace_folder(&target, &files) {
-        eprintln!("error[sync::cli::write]: {message}");
-        return EXIT_INPUT;
+    if let Err(error) = replace_folder(&target, &files) {
+        return report.fail(&error);
     }
     println!(
         "scenario `{name}`: {} robots, {}",
@@ -152,37 +150,19 @@ pub fn run(
 
 /// Writes `files` into a temporary folder beside `target`, then swaps it
 /// in place of `target`.
-fn replace_folder(target: &Path, files: &[(String, Vec<u8>)]) -> Result<(), String> {
+fn replace_folder(target: &Path, files: &[(String, Vec<u8>)]) -> Result<(), CliError> {
     let parent = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| {
-        format!(
-            "cannot create `{}`: {}",
-            parent.display(),
-            super::io_reason(&e)
-        )
-    })?;
+    std::fs::create_dir_all(parent).map_err(|e| CliError::write(parent, &e))?;
     let staging = output::temporary_name(target);
     let _ = std::fs::remove_dir_all(&staging);
-    let write_all = || -> Result<(), String> {
-        std::fs::create_dir(&staging).map_err(|e| {
-            format!(
-                "cannot create `{}`: {}",
-                staging.display(),
-                super::io_reason(&e)
-            )
-        })?;
+    let write_all = || -> Result<(), CliError> {
+        std::fs::create_dir(&staging).map_err(|e| CliError::write(&staging, &e))?;
         for (name, contents) in files {
             let path = staging.join(name);
-            std::fs::write(&path, contents).map_err(|e| {
-                format!(
-                    "cannot write `{}`: {}",
-                    path.display(),
-                    super::io_reason(&e)
-                )
-            })?;
+            std::fs::write(&path, contents).map_err(|e| CliError::write(&path, &e))?;
         }
         Ok(())
     };
@@ -200,24 +180,14 @@ fn replace_folder(target: &Path, files: &[(String, Vec<u8>)]) -> Result<(), Stri
     ));
     let had_old = target.exists();
     if had_old {
-        std::fs::rename(target, &old).map_err(|e| {
-            format!(
-                "cannot replace `{}`: {}",
-                target.display(),
-                super::io_reason(&e)
-            )
-        })?;
+        std::fs::rename(target, &old).map_err(|e| CliError::write(target, &e))?;
     }
     if let Err(e) = std::fs::rename(&staging, target) {
         if had_old {
             let _ = std::fs::rename(&old, target);
         }
         let _ = std::fs::remove_dir_all(&staging);
-        return Err(format!(
-            "cannot write `{}`: {}",
-            target.display(),
-            super::io_reason(&e)
-        ));
+        return Err(CliError::write(target, &e));
     }
     if had_old {
         let _ = std::fs::remove_dir_all(&old);

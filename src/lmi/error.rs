@@ -60,8 +60,9 @@ pub enum LmiError {
         /// Robot name.
         robot: String,
     },
-    /// Clarabel refused the problem data (dimension or settings check).
-    #[error("robot `{robot}`, stage {stage}: the solver refused the problem: {message}")]
+    /// Clarabel returned no solution at all: it refused the problem data
+    /// (dimension or settings check), or stopped on a numerical failure.
+    #[error("robot `{robot}`, stage {stage}: the solver refused the problem: {failure}")]
     #[diagnostic(
         code(sync::lmi::solver_setup),
         help("report this as a bug in syncc, with the emitted SDPA file")
@@ -69,10 +70,10 @@ pub enum LmiError {
     SolverSetup {
         /// Robot name.
         robot: String,
-        /// Stage number (1 or 2).
+        /// Stage number (1 or 2; 0 when no stage ran).
         stage: u8,
-        /// Clarabel's message.
-        message: String,
+        /// What happened.
+        failure: SolverFailure,
     },
     /// The symmetric eigenvalue iteration did not converge.
     #[error("robot `{robot}`: eigenvalues of LMI {label} did not converge")]
@@ -100,4 +101,28 @@ pub enum LmiError {
         /// What was found.
         found: String,
     },
+}
+
+/// Why a Clarabel run returned no solution.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SolverFailure {
+    /// Clarabel's dimension or settings check refused the data.
+    #[error("{reason}")]
+    Refused {
+        /// Clarabel's own message.
+        reason: String,
+    },
+    /// Clarabel panicked (an `expect` on a factorisation).
+    #[error("the solver stopped on a numerical failure")]
+    Panicked,
+    /// A solve's result went missing between the solver and its caller.
+    #[error("internal: cache entry missing")]
+    ResultMissing,
+}
+
+/// The LMI stage works on numbers: its errors have no place in the sources.
+impl crate::diag::Located for LmiError {
+    fn location(&self) -> Option<crate::span::Span> {
+        None
+    }
 }

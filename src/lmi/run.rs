@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use nalgebra::{DMatrix, SymmetricEigen};
 use rayon::prelude::*;
 
-use super::error::LmiError;
+use super::error::{LmiError, SolverFailure};
 use super::input::{Objective, RobotLmiInput, GAIN_BACKOFF, GAMMA_BACKOFF};
 use super::program::{
     build_stage1, build_stage2, h_from, ks_from, x_from_h, x_from_ks, Equation, GainBound, Gamma2,
@@ -73,10 +73,10 @@ pub fn certify_stage(stage: &StageProgram, x: &[f64]) -> Result<Vec<LmiCheck>, L
 }
 
 fn run(stage: &StageProgram, opts: SolveOptions) -> Result<RawSolution, LmiError> {
-    solve_standard(&standard_form(stage), opts.verbose).map_err(|message| LmiError::SolverSetup {
+    solve_standard(&standard_form(stage), opts.verbose).map_err(|failure| LmiError::SolverSetup {
         robot: stage.robot.clone(),
         stage: stage.stage,
-        message,
+        failure,
     })
 }
 
@@ -467,7 +467,7 @@ pub fn solve_all(
             None => Err(LmiError::SolverSetup {
                 robot: inp.name.clone(),
                 stage: 0,
-                message: "internal: cache entry missing".into(),
+                failure: SolverFailure::ResultMissing,
             }),
         })
         .collect()
@@ -504,10 +504,10 @@ fn rename_err(e: LmiError, name: &str) -> LmiError {
             found,
         },
         LmiError::NoVertices { .. } => LmiError::NoVertices { robot: name },
-        LmiError::SolverSetup { stage, message, .. } => LmiError::SolverSetup {
+        LmiError::SolverSetup { stage, failure, .. } => LmiError::SolverSetup {
             robot: name,
             stage,
-            message,
+            failure,
         },
         LmiError::Eigen { label, .. } => LmiError::Eigen { robot: name, label },
         other => other,

@@ -148,13 +148,10 @@ impl Suggestion {
             Suggestion::RaiseGamma { gamma } => {
                 format!("raise gamma above {gamma:.6} (or increase K)")
             }
-            Suggestion::NarrowIntervals { vertices } => {
-                let v: Vec<String> = vertices.iter().map(|v| v.to_string()).collect();
-                format!(
-                    "narrow the parameter intervals that define vertices {}",
-                    v.join(", ")
-                )
-            }
+            Suggestion::NarrowIntervals { vertices } => format!(
+                "narrow the parameter intervals that define vertices {}",
+                crate::diag::bounded_list(vertices)
+            ),
             Suggestion::ChangeWeights { degree } => format!(
                 "change H1, H2 or J (or the neighbourhood of degree {degree}) so that (19) can hold"
             ),
@@ -314,24 +311,23 @@ impl RobotSolution {
                 c.margin,
             );
         }
-        let failing: Vec<String> = self
+        let failing = self
             .lmis
             .iter()
             .filter(|c| !c.holds)
             .map(|c| match c.vertex {
                 Some(v) => format!("({}) vertex {v} by {:.4e}", c.eq, c.violation),
                 None => format!("({}) by {:.4e}", c.eq, c.violation),
-            })
-            .collect();
-        let held = self.lmis.len() - failing.len();
-        if failing.is_empty() {
+            });
+        let held = self.lmis.iter().filter(|c| c.holds).count();
+        if held == self.lmis.len() {
             let _ = writeln!(o, "  verdict: all {} instances hold", self.lmis.len());
         } else {
             let _ = writeln!(
                 o,
                 "  verdict: {held} of {} instances hold; failing: {}",
                 self.lmis.len(),
-                failing.join(", ")
+                crate::diag::bounded_list(failing)
             );
         }
         if let Some(inf) = &self.infeasibility {

@@ -13,6 +13,7 @@ use clarabel::algebra::CscMatrix;
 pub const REGULARISATION: f64 = 1e-5;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+use super::error::SolverFailure;
 use super::standard::{BlockKind, StandardForm};
 
 /// Outcome class of one Clarabel run.
@@ -51,8 +52,8 @@ fn svec_row(i: usize, j: usize) -> usize {
     j * (j + 1) / 2 + i
 }
 
-/// Solve with Clarabel. `Err` carries Clarabel's setup message.
-pub fn solve_standard(form: &StandardForm, verbose: bool) -> Result<RawSolution, String> {
+/// Solve with Clarabel; `Err` when it returns no solution at all.
+pub fn solve_standard(form: &StandardForm, verbose: bool) -> Result<RawSolution, SolverFailure> {
     crate::lmi::link_lapack();
     let nv = form.nvars();
     let mut rows = Vec::new();
@@ -121,12 +122,15 @@ pub fn solve_standard(form: &StandardForm, verbose: bool) -> Result<RawSolution,
         chordal_decomposition_enable: false,
         ..DefaultSettings::default()
     };
-    let mut solver =
-        DefaultSolver::new(&p, &form.c, &a, &b, &cones, settings).map_err(|e| format!("{e}"))?;
+    let mut solver = DefaultSolver::new(&p, &form.c, &a, &b, &cones, settings).map_err(|e| {
+        SolverFailure::Refused {
+            reason: e.to_string(),
+        }
+    })?;
     // Clarabel panics on some numerical failures (an `expect` on a
     // factorisation); a panic there is a solver failure, not a crash.
     if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solver.solve())).is_err() {
-        return Err("the solver stopped on a numerical failure".to_owned());
+        return Err(SolverFailure::Panicked);
     }
     let sol = &solver.solution;
     let status = match sol.status {

@@ -1,7 +1,10 @@
 //! Errors of the model stage: model checks that need algebra, and failures
 //! to lower or compile a model.
 
+use crate::diag::Located;
+use crate::polytope::PolytopeError;
 use crate::span::Span;
+use crate::symbolic::SymbolicError;
 use miette::Diagnostic;
 use thiserror::Error;
 
@@ -69,12 +72,10 @@ pub enum ModelError {
         /// Its smallest eigenvalue.
         min_eigenvalue: f64,
     },
-    /// The vertex set could not be built (for example too many vertices).
-    #[error("cannot build the vertex set of robot `{robot}`: {detail}")]
-    #[diagnostic(
-        code(sync::model::polytope),
-        help("fewer uncertain parameters or joint limits shrink the vertex set; see `syncc vertices`")
-    )]
+    /// The vertex set could not be built: the polytope stage's error, with
+    /// its code and help, placed at the robot.
+    #[error("cannot build the vertex set of robot `{robot}`")]
+    #[diagnostic(forward(error))]
     Polytope {
         /// The robot.
         #[label("this robot")]
@@ -82,19 +83,22 @@ pub enum ModelError {
         /// The robot's name.
         robot: String,
         /// What failed.
-        detail: String,
+        #[source]
+        error: PolytopeError,
     },
-    /// Symbolic manipulation failed (a bug or an unsupported construct).
-    #[error("cannot compile model `{model}`: {detail}")]
-    #[diagnostic(
-        code(sync::model::symbolic),
-        help("simplify the model's expressions; if the model is valid this is a bug in syncc")
-    )]
+    /// Symbolic manipulation failed: the symbolic stage's error, with its
+    /// code and help, placed at the model (or the reference).
+    #[error("cannot compile {what}")]
+    #[diagnostic(forward(error))]
     Symbolic {
-        /// The model.
-        model: String,
+        /// The model's name (none for the reference, which has no span).
+        #[label("while compiling this")]
+        span: Option<Span>,
+        /// "model `Planar2`" or "the reference".
+        what: String,
         /// What failed.
-        detail: String,
+        #[source]
+        error: SymbolicError,
     },
     /// `noise(...)` reached a model (the checker forbids this).
     #[error("internal error: noise in a model expression")]
@@ -105,20 +109,15 @@ pub enum ModelError {
     NoiseInModel,
 }
 
-impl ModelError {
-    /// The main span, if the error has one.
-    pub fn span(&self) -> Option<Span> {
+impl Located for ModelError {
+    fn location(&self) -> Option<Span> {
         match self {
             ModelError::SkewSymmetry { span, .. }
             | ModelError::NotPositiveDefinite { span, .. }
             | ModelError::PositiveDefiniteUnproved { span, .. }
             | ModelError::Polytope { span, .. } => Some(*span),
-            ModelError::Symbolic { .. } | ModelError::NoiseInModel => None,
+            ModelError::Symbolic { span, .. } => *span,
+            ModelError::NoiseInModel => None,
         }
-    }
-
-    /// True for warnings.
-    pub fn is_warning(&self) -> bool {
-        matches!(self, ModelError::PositiveDefiniteUnproved { .. })
     }
 }

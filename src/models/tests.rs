@@ -23,7 +23,7 @@ fn compiled_planar2_matches_the_hand_written_model() {
     let sym = SymbolicModel::lower(&scenario.models[0]).expect("planar2 lowers");
     let robot = &scenario.robots[0];
     let compiled = sym
-        .compile(&param_values(robot, true), "Planar2")
+        .compile(&param_values(robot, true), &scenario.models[0])
         .expect("compiles");
     let reference = crate::simulate::Planar2::new(11.0, 11.0, 0.45, 0.45, 0.3, 0.3, 9.8);
     let (mut a1, mut b1, mut c1) = (
@@ -54,7 +54,15 @@ fn stdlib_models_pass_the_model_checks_for_the_examples() {
     let sym = SymbolicModel::lower(&scenario.models[0]).expect("planar2 lowers");
     for robot in &scenario.robots {
         assert_eq!(check_skew_symmetry(&sym, &scenario.models[0], robot), None);
-        assert_eq!(check_robot(&sym, &scenario.models[0], robot), None);
+        assert_eq!(
+            check_robot(
+                &sym,
+                &scenario.models[0],
+                robot,
+                &PolytopeOptions::default()
+            ),
+            None
+        );
     }
 }
 

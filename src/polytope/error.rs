@@ -50,7 +50,7 @@ pub enum PolytopeError {
         /// The joint (1-based).
         joint: usize,
     },
-    /// An atom's range could not be enclosed.
+    /// An atom's enclosure is unbounded.
     #[error("atom {atom} has no bounded range: expected a finite enclosure, found {reason}")]
     #[diagnostic(
         code(sync::polytope::atom_range),
@@ -59,8 +59,20 @@ pub enum PolytopeError {
     AtomRange {
         /// The atom, rendered.
         atom: String,
-        /// Why interval arithmetic failed.
+        /// The range found, in words.
         reason: String,
+    },
+    /// Interval arithmetic failed on an atom (a division by an interval
+    /// holding 0, a square root of a negative range, ...): the symbolic
+    /// stage's error, with its code and help.
+    #[error("atom {atom} has no bounded range")]
+    #[diagnostic(forward(error))]
+    AtomEnclosure {
+        /// The atom, rendered.
+        atom: String,
+        /// Why interval arithmetic failed.
+        #[source]
+        error: SymbolicError,
     },
     /// Too many vertices.
     #[error("too many polytope vertices: expected at most {limit}, found {count} from {atoms} varying atoms")]
@@ -89,4 +101,12 @@ pub enum PolytopeError {
         /// What went wrong.
         what: String,
     },
+}
+
+/// The polytope stage works on expressions, not on source: its errors have
+/// no place of their own (the model stage places them at the robot).
+impl crate::diag::Located for PolytopeError {
+    fn location(&self) -> Option<crate::span::Span> {
+        None
+    }
 }

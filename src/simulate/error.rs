@@ -139,3 +139,10 @@ pub enum SimulateError {
         message: String,
     },
 }
+
+/// The simulation runs on numbers: its errors have no place in the sources.
+impl crate::diag::Located for SimulateError {
+    fn location(&self) -> Option<crate::span::Span> {
+        None
+    }
+}

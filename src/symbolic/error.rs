@@ -109,3 +109,11 @@ pub enum SymbolicError {
         limit: usize,
     },
 }
+
+/// The symbolic stage works on expressions, not on source: its errors have
+/// no place of their own (the model stage places them at the model).
+impl crate::diag::Located for SymbolicError {
+    fn location(&self) -> Option<crate::span::Span> {
+        None
+    }
+}

@@ -5,6 +5,7 @@ use crate::span::{SourceId, Span};
 use miette::Diagnostic;
 use thiserror::Error;
 
+crate::span::spanned_enum! {
 /// Why a file could not be parsed.
 #[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
 pub enum SyntaxError {
@@ -103,19 +104,11 @@ pub enum SyntaxError {
         detail: String,
     },
 }
+}
 
-impl SyntaxError {
-    /// The main span of the error.
-    pub fn span(&self) -> Span {
-        match self {
-            SyntaxError::Unexpected { span, .. }
-            | SyntaxError::TooLarge { span, .. }
-            | SyntaxError::TooDeep { span, .. }
-            | SyntaxError::NumberOutOfRange { span, .. }
-            | SyntaxError::UnitExponent { span, .. }
-            | SyntaxError::TooComplex { span }
-            | SyntaxError::Internal { span, .. } => *span,
-        }
+impl crate::diag::Located for SyntaxError {
+    fn location(&self) -> Option<Span> {
+        Some(self.span())
     }
 }
 
