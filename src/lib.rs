@@ -21,6 +21,13 @@
 //! [`diag`] renders every stage's diagnostics; [`lapack_provider`] supplies
 //! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust.
 //!
+//! Every stage's error is a miette `Diagnostic` with a code
+//! (`sync::stage::name`) and implements [`diag::Located`] (its main span, or
+//! none); a later stage nests an earlier stage's error with its type and
+//! code intact (for example [`models::ModelError::Polytope`] holds the
+//! [`polytope::PolytopeError`]), and [`diag::render_all`] renders any set of
+//! them.
+//!
 //! The library does no I/O: files reach it through [`source::SourceLoader`],
 //! and only the binary's CLI module touches the file system, the terminal and
 //! the clock.

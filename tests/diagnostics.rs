@@ -196,3 +196,41 @@ fn verdict_of_65536_failing_vertices_is_one_bounded_line() {
     );
     assert!(verdict.ends_with(", … and 65,527 more"), "{verdict}");
 }
+
+/// A graph of two paths of 1,000 robots each: the message names the first
+/// robots of each component and counts the rest.
+#[test]
+fn disconnected_graph_of_2000_robots_is_one_bounded_message() {
+    use miette::Diagnostic;
+    use syncc::check::check_text;
+    use syncc::source::MemoryFiles;
+    let robots: Vec<String> = (0..2_000).map(|i| format!("r{i}")).collect();
+    let mut source = PENDULUMS[..PENDULUMS.find("scenario").unwrap_or(0)].to_owned();
+    source += "scenario s {\n";
+    for r in &robots {
+        source += &format!("  robot {r}: Pendulum {{ m = 1 kg  l = 0.5 m }}\n");
+    }
+    source += &format!(
+        "  graph {{ path({})  path({}) }}\n",
+        robots[..1_000].join(", "),
+        robots[1_000..].join(", ")
+    );
+    source += "  controller { gamma = 0.75  K = 6 I  beta = 40 I  H1 = 3 I  H2 = 3 I  J = 3 I }\n";
+    source += "  reference = [20 deg * sin(2 * pi * t / 1 s)]\n  simulate { duration = 1 s  step = 1 ms }\n}\n";
+    let (_, result) = check_text("case.sync", &source, &MemoryFiles::default());
+    let problems = result.expect_err("the graph is disconnected");
+    let message = problems
+        .iter()
+        .find(|p| {
+            p.code()
+                .is_some_and(|c| c.to_string() == "sync::check::disconnected_graph")
+        })
+        .map(|p| p.to_string())
+        .unwrap_or_else(|| panic!("no disconnected_graph in {problems:?}"));
+    assert_eq!(
+        message,
+        "expected a connected graph, found 2 components: \
+         {r0, r1, r2, r3, r4, r5, r6, r7, r8, r9, … and 990 more} and \
+         {r1000, r1001, r1002, r1003, r1004, r1005, r1006, r1007, r1008, r1009, … and 990 more}"
+    );
+}

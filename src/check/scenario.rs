@@ -1151,13 +1151,18 @@ fn check_graph(
                     .filter(|&v| component[v] == c)
                     .map(|v| names[v])
                     .collect();
-                format!("{{{}}}", members.join(", "))
+                format!("{{{}}}", crate::diag::bounded_list(members))
             })
             .collect();
+        let components = if groups.len() <= crate::diag::MAX_LISTED {
+            groups.join(" and ")
+        } else {
+            crate::diag::bounded_list(groups)
+        };
         errors.push(CheckError::Disconnected {
             span: graph_span,
             count,
-            components: groups.join(" and "),
+            components,
         });
         return None;
     }
