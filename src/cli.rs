@@ -307,7 +307,7 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             },
         ),
         Command::Fmt { files, check } => {
-            let (files, status) = fmt_targets(&files);
+            let (files, status) = fmt_targets(&files, options);
             files
                 .iter()
                 .map(|file| fmt_file(file, check, options))
@@ -321,15 +321,14 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
 /// order; hidden entries are skipped and symbolic links to directories are
 /// not followed). The status is [`EXIT_INPUT`] when a directory could not be
 /// read (the error is printed), 0 otherwise.
-fn fmt_targets(paths: &[String]) -> (Vec<String>, u8) {
-    fn walk(dir: &std::path::Path, files: &mut Vec<String>) -> u8 {
+fn fmt_targets(paths: &[String], options: RenderOptions) -> (Vec<String>, u8) {
+    fn walk(dir: &std::path::Path, files: &mut Vec<String>, options: RenderOptions) -> u8 {
         let unreadable = |e: &std::io::Error| {
-            let dir = dir.display();
-            eprintln!(
-                "error[sync::cli::unreadable]: cannot read `{dir}`: {}",
-                io_reason(e)
-            );
-            EXIT_INPUT
+            let path = dir.display().to_string();
+            report(&SourceMap::new(), &path, options).fail(&CliError::Unreadable {
+                path: path.clone(),
+                reason: io_reason(e),
+            })
         };
         let mut entries = Vec::new();
         match std::fs::read_dir(dir) {
@@ -351,7 +350,7 @@ fn fmt_targets(paths: &[String]) -> (Vec<String>, u8) {
                 continue;
             }
             match entry.file_type() {
-                Ok(kind) if kind.is_dir() => status = status.max(walk(&path, files)),
+                Ok(kind) if kind.is_dir() => status = status.max(walk(&path, files, options)),
                 Ok(_) if path.extension().is_some_and(|x| x == "sync") => {
                     files.push(path.to_string_lossy().into_owned())
                 }
@@ -365,7 +364,7 @@ fn fmt_targets(paths: &[String]) -> (Vec<String>, u8) {
     let mut status = 0;
     for path in paths {
         if std::path::Path::new(path).is_dir() {
-            status = status.max(walk(std::path::Path::new(path), &mut files));
+            status = status.max(walk(std::path::Path::new(path), &mut files, options));
         } else {
             files.push(path.clone());
         }

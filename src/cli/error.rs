@@ -18,7 +18,7 @@ pub enum CliError {
     #[error("cannot read `{path}`: {reason}")]
     #[diagnostic(
         code(sync::cli::unreadable),
-        help("give the path of a readable `.sync` file")
+        help("check the path and its permissions")
     )]
     Unreadable {
         /// The path as given.
