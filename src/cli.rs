@@ -1,12 +1,24 @@
 //! Argument parsing, file and terminal I/O, progress, and exit codes for
 //! every subcommand. Everything else is in the library.
+//!
+//! Nothing here prints with `print!`/`eprint!` (they panic when a stream
+//! fails): all output goes through [`stdout`]; files through [`target`] and
+//! [`rewrite`].
+#![deny(clippy::print_stdout, clippy::print_stderr)]
 
+mod error;
+mod figure;
 mod output;
+mod panic;
+mod rewrite;
 mod run;
+mod stdout;
+mod target;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::IsTerminal;
 use std::process::ExitCode;
+use stdout::eprint;
 use syncc::check::{self, Checked, FrontendError};
 use syncc::diag::{self, RenderOptions};
 use syncc::lmi;
@@ -16,19 +28,31 @@ use syncc::polytope::PolytopeOptions;
 use syncc::source::{SourceLoader, SourceMap};
 use syncc::span::{SourceId, Span};
 
-/// Exit code: the input has errors (diagnostics printed).
+/// Exit code: the input has errors (diagnostics printed), or an output
+/// cannot be written.
 pub const EXIT_INPUT: u8 = 1;
 /// Exit code: the LMIs are infeasible, or given gains violate them.
 pub const EXIT_LMI: u8 = 2;
 /// Exit code: the simulation failed.
 pub const EXIT_SIMULATION: u8 = 3;
+/// Exit code: the command line is wrong (`EX_USAGE` of sysexits.h).
+pub const EXIT_USAGE: u8 = 64;
+/// Exit code: a panic, always a bug in syncc.
+pub const EXIT_INTERNAL: u8 = 101;
+/// Exit code: standard output was closed before syncc finished writing
+/// (128 + `SIGPIPE`, as a shell reports a program killed by it).
+pub const EXIT_PIPE: u8 = 141;
+
+/// The stack of the thread that runs a subcommand. The front end grows its
+/// own; the later stages recurse only as deep as the parser's nesting limit.
+const WORKER_STACK: usize = 64 * 1024 * 1024;
 
 #[derive(Parser)]
 #[command(
     name = "syncc",
     version,
     about = "Robust synchronising H-infinity controllers for networks of manipulators",
-    after_help = "Exit codes: 0 success, 1 input error, 2 LMIs infeasible or violated, 3 simulation failed."
+    after_help = "Exit codes: 0 success, 1 input or output error, 2 LMIs infeasible or violated, 3 simulation failed, 64 usage error, 101 a bug in syncc, 141 standard output closed."
 )]
 struct Cli {
     /// When to colour diagnostics.
@@ -122,8 +146,8 @@ enum Command {
         /// Write the synchronisation-error figure (SVG) to this file.
         #[arg(long)]
         plot: Option<String>,
-        /// Keep every K-th sample in the CSV and the figure.
-        #[arg(long, default_value_t = 10)]
+        /// Keep every K-th sample in the CSV and the figure (K >= 1).
+        #[arg(long, default_value_t = 10, value_parser = parse_every)]
         every: usize,
         /// No progress bar.
         #[arg(long)]
@@ -182,35 +206,128 @@ pub fn io_reason(e: &std::io::Error) -> String {
         std::io::ErrorKind::NotFound => "no such file".to_owned(),
         std::io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
         std::io::ErrorKind::InvalidData => "the file is not valid UTF-8".to_owned(),
-        _ => e.to_string().to_lowercase(),
+        // The system's message ("No space left on device (os error 28)")
+        // without the number, lowercase; a message syncc wrote as it is.
+        _ if e.raw_os_error().is_some() => {
+            let text = e.to_string();
+            let text = text.split(" (os error").next().unwrap_or_default();
+            let mut chars = text.chars();
+            chars
+                .next()
+                .map(|first| first.to_lowercase().chain(chars).collect())
+                .unwrap_or_default()
+        }
+        _ => e.to_string(),
+    }
+}
+
+/// `--every K`: a whole number of at least 1.
+fn parse_every(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("expected a whole number of at least 1, found 0".to_owned()),
+        Ok(k) => Ok(k),
+        Err(_) => Err(format!("expected a whole number of at least 1, found `{text}`")),
+    }
+}
+
+/// Whether the environment allows colour: `NO_COLOR` unset (or empty) and
+/// `TERM` not `dumb`.
+fn environment_allows_colour() -> bool {
+    !std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
+        && !matches!(std::env::var_os("TERM"), Some(t) if t == "dumb")
+}
+
+/// Whether to colour a stream that `is_terminal` or not, by `--color`.
+fn colour(choice: Color, is_terminal: bool) -> bool {
+    match choice {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => is_terminal && environment_allows_colour(),
+    }
+}
+
+/// `--color` as written on a command line that clap refused.
+fn colour_flag() -> Color {
+    let args: Vec<String> = std::env::args().collect();
+    let value = args.iter().enumerate().find_map(|(i, a)| {
+        a.strip_prefix("--color=")
+            .map(str::to_owned)
+            .or_else(|| (a == "--color").then(|| args.get(i + 1).cloned().unwrap_or_default()))
+    });
+    match value.as_deref() {
+        Some("always") => Color::Always,
+        Some("never") => Color::Never,
+        _ => Color::Auto,
+    }
+}
+
+/// Prints clap's message: help and version on stdout (exit 0), a usage
+/// error on stderr (exit [`EXIT_USAGE`]).
+fn usage(error: &clap::Error) -> u8 {
+    let on_stderr = error.use_stderr();
+    let is_terminal = if on_stderr {
+        std::io::stderr().is_terminal()
+    } else {
+        std::io::stdout().is_terminal()
+    };
+    let rendered = error.render();
+    let text = if colour(colour_flag(), is_terminal) {
+        rendered.ansi().to_string()
+    } else {
+        rendered.to_string()
+    };
+    if on_stderr {
+        eprint(&text);
+        EXIT_USAGE
+    } else {
+        stdout::finish(&text, 0, RenderOptions::default())
     }
 }
 
 /// The entry point.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let color = match cli.color {
-        Color::Always => true,
-        Color::Never => false,
-        Color::Auto => {
-            std::io::stderr().is_terminal()
-                && !std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
-        }
+    panic::install();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return ExitCode::from(usage(&e)),
     };
+    let color = colour(cli.color, std::io::stderr().is_terminal());
     let width = std::env::var("COLUMNS")
         .ok()
         .and_then(|c| c.parse().ok())
         .unwrap_or(100);
     let options = RenderOptions { width, color };
-    // The front end recurses over expressions (bounded by the parser's
-    // nesting limits); a generous stack keeps that far from any overflow.
+    ExitCode::from(guarded(move || dispatch(cli.command, options), options))
+}
+
+/// Runs `job` on a thread with [`WORKER_STACK`] — or on this thread where
+/// none can be had (a tight address-space limit) — and turns a panic into
+/// `sync::cli::internal`, exit [`EXIT_INTERNAL`].
+fn guarded<F: FnOnce() -> u8 + Send + 'static>(job: F, options: RenderOptions) -> u8 {
+    let slot = std::sync::Arc::new(std::sync::Mutex::new(Some(job)));
+    let for_worker = std::sync::Arc::clone(&slot);
     let worker = std::thread::Builder::new()
-        .stack_size(64 * 1024 * 1024)
-        .spawn(move || dispatch(cli.command, options));
-    match worker.map(|w| w.join()) {
-        Ok(Ok(code)) => ExitCode::from(code),
-        _ => ExitCode::from(101),
+        .name("syncc".to_owned())
+        .stack_size(WORKER_STACK)
+        .spawn(move || take(&for_worker).map(|job| job()));
+    match worker {
+        Ok(handle) => match handle.join() {
+            Ok(Some(code)) => code,
+            Ok(None) | Err(_) => panic::report(options),
+        },
+        Err(_) => match take(&slot) {
+            Some(job) => std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
+                .unwrap_or_else(|_| panic::report(options)),
+            None => panic::report(options),
+        },
     }
+}
+
+/// Takes the job out of its slot (once).
+fn take<F>(slot: &std::sync::Mutex<Option<F>>) -> Option<F> {
+    slot.lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+        .take()
 }
 
 fn dispatch(command: Command, options: RenderOptions) -> u8 {
@@ -234,7 +351,7 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                 ..PolytopeOptions::default()
             };
             with_prepared(&file, options, &polytope, |prepared, _| {
-                output::vertices(prepared, robot.as_deref(), format)
+                output::vertices(prepared, robot.as_deref(), format, options)
             })
         }
         Command::Lmi {
@@ -246,7 +363,15 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, _| output::lmi(prepared, robot.as_deref(), format, output.as_deref()),
+            |prepared, sources| {
+                let request = output::LmiRequest {
+                    robot: robot.as_deref(),
+                    format,
+                    output: output.as_deref(),
+                    inputs: &inputs(sources),
+                };
+                output::lmi(prepared, &request, options)
+            },
         ),
         Command::Solve { file, format } => with_prepared(
             &file,
@@ -276,6 +401,7 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                     plot: plot.as_deref(),
                     every,
                     quiet,
+                    inputs: &inputs(sources),
                 };
                 let report = |solutions: &[SolveResult]| {
                     print_verdicts(prepared, solutions, sources, &file, options)
@@ -311,36 +437,40 @@ fn fmt_file(path: &str, check: bool, options: RenderOptions) -> u8 {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!(
-                "error[sync::cli::unreadable]: cannot read `{path}`: {}",
+            eprint(&format!(
+                "error[sync::cli::unreadable]: cannot read `{path}`: {}\n",
                 io_reason(&e)
-            );
+            ));
             return EXIT_INPUT;
         }
     };
     match syncc::format::format_source(&text) {
         Ok(formatted) if formatted == text => 0,
-        Ok(_) if check => {
-            println!("{path}");
-            EXIT_INPUT
-        }
+        Ok(_) if check => stdout::finish(&format!("{path}\n"), EXIT_INPUT, options),
         Ok(formatted) => {
-            match output::write_atomic(std::path::Path::new(path), formatted.as_bytes()) {
+            let path = std::path::Path::new(path);
+            match rewrite::rewrite(path, text.as_bytes(), formatted.as_bytes()) {
                 Ok(()) => 0,
-                Err(message) => {
-                    eprintln!("error[sync::cli::write]: {message}");
-                    EXIT_INPUT
-                }
+                Err(e) => error::report(&e, options),
             }
         }
         Err(error) => {
             let mut sources = SourceMap::new();
             sources.add(path, text, syncc::source::Origin::User);
             let problems = [FrontendError::from(error)];
-            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            eprint(&render_frontend(&problems, &sources, path, options));
             EXIT_INPUT
         }
     }
+}
+
+/// The user files a run reads (the scenario and its imports).
+fn inputs(sources: &SourceMap) -> Vec<String> {
+    sources
+        .files()
+        .filter(|(_, f)| matches!(f.origin, syncc::source::Origin::User))
+        .map(|(_, f)| f.name.clone())
+        .collect()
 }
 
 /// Reads and checks a file, printing diagnostics; `None` on input errors.
@@ -348,23 +478,28 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
     let text = match read_source(path) {
         Ok(t) => t,
         Err(reason) => {
-            eprintln!("error[sync::cli::unreadable]: cannot read `{path}`: {reason}");
+            eprint(&format!(
+                "error[sync::cli::unreadable]: cannot read `{path}`: {reason}\n"
+            ));
             return Err(EXIT_INPUT);
         }
     };
+    let panics = panic::count();
     let (sources, result) = check::check_text(path, &text, &FileLoader);
+    // Nothing in the front end panics on purpose: a panic there (caught by
+    // its thread) is a bug, not an input error.
+    if panic::count() > panics {
+        return Err(panic::report(options));
+    }
     match result {
         Ok(checked) => {
             if !checked.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    render_frontend(&checked.warnings, &sources, path, options)
-                );
+                eprint(&render_frontend(&checked.warnings, &sources, path, options));
             }
             Ok((sources, checked))
         }
         Err(problems) => {
-            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            eprint(&render_frontend(&problems, &sources, path, options));
             Err(EXIT_INPUT)
         }
     }
@@ -373,12 +508,12 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
 fn check_only(path: &str, deny_warnings: bool, options: RenderOptions) -> u8 {
     match load_checked(path, options) {
         Ok((_, checked)) => {
-            print!("{}", check::summary(&checked, path));
-            if deny_warnings && !checked.warnings.is_empty() {
+            let code = if deny_warnings && !checked.warnings.is_empty() {
                 EXIT_INPUT
             } else {
                 0
-            }
+            };
+            stdout::finish(&check::summary(&checked, path), code, options)
         }
         Err(code) => code,
     }
@@ -397,23 +532,20 @@ fn with_prepared(
         Err(code) => return code,
     };
     let Some(scenario) = checked.scenario else {
-        eprintln!(
-            "error[sync::cli::no_scenario]: `{path}` is a model library: it declares no scenario"
-        );
+        eprint(&format!(
+            "error[sync::cli::no_scenario]: `{path}` is a model library: it declares no scenario\n"
+        ));
         return EXIT_INPUT;
     };
     match pipeline::prepare(scenario, polytope) {
         Ok(prepared) => {
             if !prepared.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    render_models(&prepared.warnings, &sources, path, options)
-                );
+                eprint(&render_models(&prepared.warnings, &sources, path, options));
             }
             then(&prepared, &sources)
         }
         Err(problems) => {
-            eprint!("{}", render_models(&problems, &sources, path, options));
+            eprint(&render_models(&problems, &sources, path, options));
             EXIT_INPUT
         }
     }
@@ -470,7 +602,7 @@ fn print_verdicts(
         .iter()
         .map(|v| (v as &dyn miette::Diagnostic, v.span()))
         .collect();
-    eprint!("{}", diag::render(&items, sources, path, options));
+    eprint(&diag::render(&items, sources, path, options));
 }
 
 /// Renders LMI-stage errors (no source spans).
@@ -490,3 +622,6 @@ pub fn render_lmi_error(error: &lmi::LmiError, options: RenderOptions) -> String
     }
     out
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,9 +1,12 @@
 //! The `syncc` command line: the only module that touches files, the
 //! terminal and the clock.
 //!
-//! Exit codes, for every subcommand: 0 success, 1 input error (diagnostics
-//! printed), 2 LMIs infeasible or violated, 3 simulation failed; 101 (a
-//! panic) is always a bug.
+//! Exit codes, for every subcommand: 0 success; 1 input error (diagnostics
+//! printed) or an output that cannot be written; 2 LMIs infeasible or
+//! violated; 3 simulation failed; 64 usage error (sysexits' `EX_USAGE`);
+//! 101 a panic, always a bug (`sync::cli::internal`); 141 standard output
+//! closed early (as a shell reports `SIGPIPE`), nothing printed.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod cli;
 

@@ -1,42 +1,16 @@
-//! The `vertices`, `lmi`, `solve` and `simulate` subcommands' output, and
-//! atomic file writing (temporary name, then rename).
+//! The `vertices`, `lmi`, `solve` and `simulate` subcommands' output. Files
+//! are written through [`super::target`], text through [`super::stdout`].
 
+use super::error::{self, CliError};
+use super::stdout::{self, eprint};
+use super::target::{FolderKind, Target};
 use super::{render_lmi_error, Format, LmiFormat, EXIT_INPUT, EXIT_LMI, EXIT_SIMULATION};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use syncc::diag::RenderOptions;
 use syncc::lmi::{self, RobotSolution, SolveOptions};
 use syncc::pipeline::{self, Prepared};
-use syncc::simulate::{self, Comparison, Controller, CsvSink, MemorySink, Tee, TrajectorySink};
-
-/// Writes `contents` to `path` through a temporary file in the same folder
-/// and a rename, so that `path` is never left half-written.
-pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<(), String> {
-    let tmp = temporary_name(path);
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(contents).and_then(|()| f.sync_all()))
-        .and_then(|()| std::fs::rename(&tmp, path));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(format!(
-            "cannot write `{}`: {}",
-            path.display(),
-            super::io_reason(&e)
-        ));
-    }
-    Ok(())
-}
-
-/// `folder/.name.tmp-PID`.
-pub fn temporary_name(path: &std::path::Path) -> std::path::PathBuf {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("syncc");
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-fn fail(message: &str) -> u8 {
-    eprintln!("error[sync::cli::write]: {message}");
-    EXIT_INPUT
-}
+use syncc::simulate::{self, Comparison, Controller, CsvSink, Tee, TrajectorySink};
 
 /// The robots selected by `--robot` (all when `None`), or an error.
 fn selected(prepared: &Prepared, robot: Option<&str>) -> Result<Vec<usize>, u8> {
@@ -47,10 +21,10 @@ fn selected(prepared: &Prepared, robot: Option<&str>) -> Result<Vec<usize>, u8> 
             Some(i) => Ok(vec![i]),
             None => {
                 let names: Vec<&str> = robots.iter().map(|r| r.name.as_str()).collect();
-                eprintln!(
-                    "error[sync::cli::unknown_robot]: no robot `{name}` in the scenario\n  help: {}",
+                eprint(&format!(
+                    "error[sync::cli::unknown_robot]: no robot `{name}` in the scenario\n  help: {}\n",
                     syncc::check::error::suggest(name, names.iter().copied(), "")
-                );
+                ));
                 Err(EXIT_INPUT)
             }
         },
@@ -58,13 +32,18 @@ fn selected(prepared: &Prepared, robot: Option<&str>) -> Result<Vec<usize>, u8> 
 }
 
 /// `syncc vertices`.
-pub fn vertices(prepared: &Prepared, robot: Option<&str>, format: Format) -> u8 {
+pub fn vertices(
+    prepared: &Prepared,
+    robot: Option<&str>,
+    format: Format,
+    options: RenderOptions,
+) -> u8 {
     let chosen = match selected(prepared, robot) {
         Ok(c) => c,
         Err(code) => return code,
     };
-    match format {
-        Format::Text => print!("{}", vertices_text(prepared, &chosen)),
+    let text = match format {
+        Format::Text => vertices_text(prepared, &chosen),
         Format::Json => {
             let robots: Vec<serde_json::Value> = chosen
                 .iter()
@@ -75,10 +54,10 @@ pub fn vertices(prepared: &Prepared, robot: Option<&str>, format: Format) -> u8 
                     })
                 })
                 .collect();
-            println!("{}", pretty(&serde_json::json!({ "robots": robots })));
+            pretty(&serde_json::json!({ "robots": robots })) + "\n"
         }
-    }
-    0
+    };
+    stdout::finish(&text, 0, options)
 }
 
 /// The text of `syncc vertices` for the given robots.
@@ -99,14 +78,32 @@ pub fn pretty(value: &serde_json::Value) -> String {
     serde_json::to_string_pretty(value).unwrap_or_else(|_| "null".to_owned())
 }
 
+/// What `syncc lmi` was asked for.
+pub struct LmiRequest<'a> {
+    /// Only this robot.
+    pub robot: Option<&'a str>,
+    /// Output format.
+    pub format: LmiFormat,
+    /// The file (a folder for SDPA) to write instead of stdout.
+    pub output: Option<&'a str>,
+    /// The files the run reads, which `output` may not replace.
+    pub inputs: &'a [String],
+}
+
 /// `syncc lmi`.
-pub fn lmi(
-    prepared: &Prepared,
-    robot: Option<&str>,
-    format: LmiFormat,
-    output: Option<&str>,
-) -> u8 {
-    let chosen = match selected(prepared, robot) {
+pub fn lmi(prepared: &Prepared, request: &LmiRequest<'_>, options: RenderOptions) -> u8 {
+    let target = match request.output {
+        None => Ok(None),
+        Some(path) if request.format == LmiFormat::Sdpa => {
+            Target::folder(path, FolderKind::Sdpa).map(Some)
+        }
+        Some(path) => Target::file(path, request.inputs.iter().map(String::as_str)).map(Some),
+    };
+    let target = match target {
+        Ok(t) => t,
+        Err(e) => return error::report(&e, options),
+    };
+    let chosen = match selected(prepared, request.robot) {
         Ok(c) => c,
         Err(code) => return code,
     };
@@ -115,12 +112,12 @@ pub fn lmi(
         match lmi::build_program(&prepared.inputs[i], SolveOptions::default()) {
             Ok(p) => programs.push((i, p)),
             Err(e) => {
-                eprint!("{}", render_lmi_error(&e, RenderOptions::default()));
+                eprint(&render_lmi_error(&e, options));
                 return EXIT_LMI;
             }
         }
     }
-    let text = match format {
+    let text = match request.format {
         LmiFormat::Text => programs
             .iter()
             .map(|(_, p)| lmi::program_text(p))
@@ -133,21 +130,17 @@ pub fn lmi(
         }
         LmiFormat::Sdpa => {
             let files = sdpa_files(prepared, &programs);
-            if let Some(folder) = output {
-                let folder = std::path::Path::new(folder);
-                if let Err(e) = std::fs::create_dir_all(folder) {
-                    return fail(&format!(
-                        "cannot create `{}`: {}",
-                        folder.display(),
-                        super::io_reason(&e)
-                    ));
-                }
-                for (name, contents) in &files {
-                    if let Err(e) = write_atomic(&folder.join(name), contents.as_bytes()) {
-                        return fail(&e);
+            if let Some(folder) = &target {
+                let written = folder.stage_folder().and_then(|mut staging| {
+                    for (name, contents) in &files {
+                        staging.write(name, contents.as_bytes())?;
                     }
-                }
-                return 0;
+                    staging.commit()
+                });
+                return match written {
+                    Ok(()) => 0,
+                    Err(e) => error::report(&e, options),
+                };
             }
             files
                 .iter()
@@ -156,15 +149,15 @@ pub fn lmi(
                 .join("\n")
         }
     };
-    match output {
-        Some(path) => match write_atomic(std::path::Path::new(path), text.as_bytes()) {
+    match target {
+        Some(file) => match file
+            .stage_file()
+            .and_then(|staging| staging.write_all_and_commit(text.as_bytes()))
+        {
             Ok(()) => 0,
-            Err(e) => fail(&e),
+            Err(e) => error::report(&e, options),
         },
-        None => {
-            print!("{text}");
-            0
-        }
+        None => stdout::finish(&text, 0, options),
     }
 }
 
@@ -202,16 +195,24 @@ pub fn solutions(
                 ok.push(s.clone());
             }
             Err(e) => {
-                eprint!("{}", render_lmi_error(e, options));
+                eprint(&render_lmi_error(e, options));
                 code = EXIT_LMI;
             }
         }
     }
-    match format {
-        Format::Text => print!("{}", lmi::solutions_text(&ok)),
-        Format::Json => println!("{}", pretty(&lmi::solutions_json(&ok))),
-    }
-    code
+    let text = match format {
+        Format::Text => lmi::solutions_text(&ok),
+        Format::Json => pretty(&lmi::solutions_json(&ok)) + "\n",
+    };
+    stdout::finish(&text, code, options)
+}
+
+/// Whether every robot's LMIs are certified (solved, or fixed gains that
+/// satisfy them).
+pub fn all_certified(solutions: &[Result<RobotSolution, lmi::LmiError>]) -> bool {
+    solutions
+        .iter()
+        .all(|s| matches!(s, Ok(s) if !s.status.is_failure()))
 }
 
 /// What `syncc simulate` was asked for.
@@ -226,6 +227,8 @@ pub struct SimulateRequest<'a> {
     pub every: usize,
     /// No progress bar.
     pub quiet: bool,
+    /// The files the run reads, which the outputs may not replace.
+    pub inputs: &'a [String],
 }
 
 /// The synchronising gains of every robot, or the exit code when some
@@ -241,16 +244,16 @@ pub fn gains_or_exit(
         if g.is_none() {
             missing.push(prepared.scenario.robots[i].name.clone());
             match &solutions[i] {
-                Err(e) => eprint!("{}", render_lmi_error(e, options)),
-                Ok(s) => eprint!("{}", s.to_text()),
+                Err(e) => eprint(&render_lmi_error(e, options)),
+                Ok(s) => eprint(&s.to_text()),
             }
         }
     }
     if !missing.is_empty() {
-        eprintln!(
-            "error[sync::cli::no_gains]: cannot simulate the synchronised loop: no synchronising gain for {}\n  help: run `syncc solve` to see why the LMIs fail, or fix `Ks` in the controller",
+        eprint(&format!(
+            "error[sync::cli::no_gains]: cannot simulate the synchronised loop: no synchronising gain for {}\n  help: run `syncc solve` to see why the LMIs fail, or fix `Ks` in the controller\n",
             missing.join(", ")
-        );
+        ));
         return Err(EXIT_LMI);
     }
     Ok(gains.into_iter().flatten().collect())
@@ -287,7 +290,7 @@ pub fn run_simulation(
             b.set_position((f * 1000.0) as u64);
         }
     };
-    let mut memory = MemorySink::new();
+    let mut memory = super::figure::FigureSink::new();
     let mut csv_sink = csv.map(CsvSink::new);
     let result = {
         let mut tee;
@@ -309,7 +312,7 @@ pub fn run_simulation(
     let svg = if figure {
         let runs: Vec<&simulate::Trajectory> = [Controller::TrackingOnly, Controller::Synchronised]
             .iter()
-            .filter_map(|c| memory.get(*c))
+            .filter_map(|c| memory.samples().get(*c))
             .collect();
         let title = format!(
             "{}: synchronisation error |e_i - e_j|",
@@ -340,56 +343,73 @@ pub fn simulate(
     options: RenderOptions,
     report: &dyn Fn(&[super::SolveResult]),
 ) -> u8 {
+    let inputs = || request.inputs.iter().map(String::as_str);
+    let targets = request
+        .csv
+        .map(|path| Target::file(path, inputs()))
+        .transpose()
+        .and_then(|csv| Ok((csv, request.plot.map(|p| Target::file(p, inputs())).transpose()?)));
+    let (csv, plot) = match targets {
+        Ok(pair) => pair,
+        Err(e) => return error::report(&e, options),
+    };
+    if let (Some(c), Some(p)) = (&csv, &plot) {
+        if c.same_path(p) {
+            let same = CliError::SameOutput {
+                path: p.shown().to_owned(),
+                first: "--csv",
+                second: "--plot",
+            };
+            return error::report(&same, options);
+        }
+    }
     let solutions = pipeline::solve(prepared);
     report(&solutions);
     let gains = match gains_or_exit(&solutions, prepared, options) {
         Ok(g) => g,
         Err(code) => return code,
     };
-    let mut csv_file = None;
-    if let Some(path) = request.csv {
-        let tmp = temporary_name(std::path::Path::new(path));
-        match std::fs::File::create(&tmp) {
-            Ok(f) => csv_file = Some((std::io::BufWriter::new(f), tmp)),
-            Err(e) => return fail(&format!("cannot write `{path}`: {}", super::io_reason(&e))),
-        }
-    }
+    let mut csv_file = match csv.as_ref().map(Target::stage_file).transpose() {
+        Ok(f) => f,
+        Err(e) => return error::report(&e, options),
+    };
     let result = run_simulation(
         prepared,
         &gains,
         request.every,
-        csv_file.as_mut().map(|(w, _)| w as &mut dyn Write),
+        csv_file.as_mut().map(|f| f.writer() as &mut dyn Write),
         request.plot.is_some(),
         request.quiet,
     );
     let (comparison, svg) = match result {
         Ok(r) => r,
         Err(message) => {
-            if let Some((_, tmp)) = csv_file {
-                let _ = std::fs::remove_file(tmp);
+            if let Some(failure) = csv_file.as_mut().and_then(|f| f.writer().failure()) {
+                return error::report(&failure, options);
             }
-            eprint!("{message}");
+            eprint(&message);
             return EXIT_SIMULATION;
         }
     };
-    if let (Some((mut writer, tmp)), Some(path)) = (csv_file, request.csv) {
-        let finished = writer.flush().and_then(|()| std::fs::rename(&tmp, path));
-        if let Err(e) = finished {
-            let _ = std::fs::remove_file(&tmp);
-            return fail(&format!("cannot write `{path}`: {}", super::io_reason(&e)));
+    if let Some(file) = csv_file {
+        if let Err(e) = file.commit() {
+            return error::report(&e, options);
         }
     }
-    if let (Some(svg), Some(path)) = (svg, request.plot) {
-        if let Err(e) = write_atomic(std::path::Path::new(path), svg.as_bytes()) {
-            return fail(&e);
+    if let (Some(svg), Some(target)) = (svg, &plot) {
+        let written = target
+            .stage_file()
+            .and_then(|staging| staging.write_all_and_commit(svg.as_bytes()));
+        if let Err(e) = written {
+            return error::report(&e, options);
         }
     }
-    match request.format {
-        Format::Text => print!("{}", comparison.to_table()),
-        Format::Json => println!(
-            "{}",
-            pretty(&serde_json::to_value(&comparison).unwrap_or_default())
-        ),
-    }
-    0
+    let text = match request.format {
+        Format::Text => comparison.to_table(),
+        Format::Json => pretty(&serde_json::to_value(&comparison).unwrap_or_default()) + "\n",
+    };
+    // Fixed gains that violate the LMIs were simulated (the diagnostic is
+    // printed): the verdict is still "violated", as for `run`.
+    let code = if all_certified(&solutions) { 0 } else { EXIT_LMI };
+    stdout::finish(&text, code, options)
 }

@@ -1,19 +1,26 @@
 //! `syncc run`: the whole pipeline, written as one report folder.
 //!
-//! Every file is written into a fresh temporary folder beside the target;
-//! only when all of them are complete does the folder replace the previous
-//! report (rename), so a failing or killed run never leaves a partial report
-//! and never damages a previous good one. Timings go to `timings.txt`, the
-//! one file that differs between runs of the same input.
+//! The target is checked before any work ([`super::target`]: a folder that
+//! is not empty and not a syncc report is refused); every file is written
+//! into a staging folder beside it — the trajectory CSV streamed there as
+//! the simulation runs — and only a complete folder replaces the previous
+//! report, atomically. A failing or killed run never leaves a partial
+//! report and never damages a previous good one. Timings go to
+//! `timings.txt`, the one file that differs between runs of the same input.
 
+use super::error;
 use super::output::{self, pretty};
-use super::{EXIT_INPUT, EXIT_LMI, EXIT_SIMULATION};
+use super::stdout::{self, eprint};
+use super::target::{FolderKind, Target};
+use super::{EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 use std::time::Instant;
 use syncc::diag::RenderOptions;
 use syncc::lmi::{self, SolveOptions};
 use syncc::pipeline::{self, Prepared};
+
+/// The schema of `report.json`, also the first line of the report's marker.
+pub const REPORT_SCHEMA: &str = "syncc-report/1";
 
 /// Runs everything and writes the report; returns the exit code.
 pub fn run(
@@ -25,7 +32,11 @@ pub fn run(
     report: &dyn Fn(&[super::SolveResult]),
 ) -> u8 {
     let name = &prepared.scenario.name;
-    let target = output.map_or_else(|| Path::new("out").join(name), PathBuf::from);
+    let shown = output.map_or_else(|| format!("out/{name}"), str::to_owned);
+    let target = match Target::folder(&shown, FolderKind::Report) {
+        Ok(t) => t,
+        Err(e) => return error::report(&e, options),
+    };
     let mut timings = Vec::new();
 
     let started = Instant::now();
@@ -34,7 +45,7 @@ pub fn run(
         match lmi::build_program(input, SolveOptions::default()) {
             Ok(p) => programs.push((i, p)),
             Err(e) => {
-                eprint!("{}", super::render_lmi_error(&e, options));
+                eprint(&super::render_lmi_error(&e, options));
                 return EXIT_LMI;
             }
         }
@@ -45,24 +56,35 @@ pub fn run(
     let solutions = pipeline::solve(prepared);
     timings.push(("solve and certify", started.elapsed()));
     report(&solutions);
-    let certified = solutions
-        .iter()
-        .all(|s| matches!(s, Ok(s) if !s.status.is_failure()));
+    let certified = output::all_certified(&solutions);
     let gains = match output::gains_or_exit(&solutions, prepared, options) {
         Ok(g) => g,
         Err(code) => return code,
     };
 
     let started = Instant::now();
-    let mut csv = Vec::new();
+    let mut staging = match target.stage_folder() {
+        Ok(s) => s,
+        Err(e) => return error::report(&e, options),
+    };
+    let mut csv = match staging.create("trajectories.csv") {
+        Ok(f) => f,
+        Err(e) => return error::report(&e, options),
+    };
     let (comparison, svg) =
         match output::run_simulation(prepared, &gains, 10, Some(&mut csv), true, quiet) {
             Ok((c, svg)) => (c, svg.unwrap_or_default()),
             Err(message) => {
-                eprint!("{message}");
+                if let Some(failure) = csv.failure() {
+                    return error::report(&failure, options);
+                }
+                eprint(&message);
                 return EXIT_SIMULATION;
             }
         };
+    if let Err(e) = staging.finish(csv) {
+        return error::report(&e, options);
+    }
     timings.push(("simulate", started.elapsed()));
 
     let ok_solutions: Vec<lmi::RobotSolution> = solutions
@@ -86,7 +108,7 @@ pub fn run(
         .map(|(r, p)| serde_json::json!({ "name": r.name, "polytope": p }))
         .collect();
     let report_json = pretty(&serde_json::json!({
-        "schema": "syncc-report/1",
+        "schema": REPORT_SCHEMA,
         "scenario": prepared.scenario.name,
         "source": file,
         "robots": prepared.scenario.robots.iter().map(|r| &r.name).collect::<Vec<_>>(),
@@ -107,7 +129,6 @@ pub fn run(
         files.push((name, contents.into_bytes()));
     }
     files.push(("sync-error.svg".to_owned(), svg.into_bytes()));
-    files.push(("trajectories.csv".to_owned(), csv));
     let mut timing_text = String::from(
         "# Wall-clock timings of this run (the only file that differs between runs)\n",
     );
@@ -120,12 +141,15 @@ pub fn run(
     }
     files.push(("timings.txt".to_owned(), timing_text.into_bytes()));
 
-    if let Err(message) = replace_folder(&target, &files) {
-        eprintln!("error[sync::cli::write]: {message}");
-        return EXIT_INPUT;
+    let written = files
+        .iter()
+        .try_for_each(|(name, contents)| staging.write(name, contents))
+        .and_then(|()| staging.commit());
+    if let Err(e) = written {
+        return error::report(&e, options);
     }
-    println!(
-        "scenario `{name}`: {} robots, {}",
+    let mut summary = format!(
+        "scenario `{name}`: {} robots, {}\n",
         prepared.scenario.robots.len(),
         if certified {
             "LMIs certified"
@@ -137,92 +161,14 @@ pub fn run(
         let change = pair
             .improvement
             .map_or_else(|| "n/a".to_owned(), |i| format!("{:+.2} %", -100.0 * i));
-        println!(
+        let _ = writeln!(
+            summary,
             "  {}-{}  MSE tracking-only {:.4}  synchronised {:.4}  ({change})",
             pair.a, pair.b, pair.mse_tracking_only, pair.mse_sync
         );
     }
-    println!("report written to {}/ (report.md, report.json, lmi.*, *.dat-s, sync-error.svg, trajectories.csv)", target.display());
-    if certified {
-        0
-    } else {
-        EXIT_LMI
-    }
-}
-
-/// Writes `files` into a temporary folder beside `target`, then swaps it
-/// in place of `target`.
-fn replace_folder(target: &Path, files: &[(String, Vec<u8>)]) -> Result<(), String> {
-    let parent = target
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| {
-        format!(
-            "cannot create `{}`: {}",
-            parent.display(),
-            super::io_reason(&e)
-        )
-    })?;
-    let staging = output::temporary_name(target);
-    let _ = std::fs::remove_dir_all(&staging);
-    let write_all = || -> Result<(), String> {
-        std::fs::create_dir(&staging).map_err(|e| {
-            format!(
-                "cannot create `{}`: {}",
-                staging.display(),
-                super::io_reason(&e)
-            )
-        })?;
-        for (name, contents) in files {
-            let path = staging.join(name);
-            std::fs::write(&path, contents).map_err(|e| {
-                format!(
-                    "cannot write `{}`: {}",
-                    path.display(),
-                    super::io_reason(&e)
-                )
-            })?;
-        }
-        Ok(())
-    };
-    if let Err(e) = write_all() {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(e);
-    }
-    let old = target.with_file_name(format!(
-        ".{}.old-{}",
-        target
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("report"),
-        std::process::id()
-    ));
-    let had_old = target.exists();
-    if had_old {
-        std::fs::rename(target, &old).map_err(|e| {
-            format!(
-                "cannot replace `{}`: {}",
-                target.display(),
-                super::io_reason(&e)
-            )
-        })?;
-    }
-    if let Err(e) = std::fs::rename(&staging, target) {
-        if had_old {
-            let _ = std::fs::rename(&old, target);
-        }
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(format!(
-            "cannot write `{}`: {}",
-            target.display(),
-            super::io_reason(&e)
-        ));
-    }
-    if had_old {
-        let _ = std::fs::remove_dir_all(&old);
-    }
-    Ok(())
+    let _ = writeln!(summary, "report written to {}/ (report.md, report.json, lmi.*, *.dat-s, sync-error.svg, trajectories.csv)", target.shown().trim_end_matches('/'));
+    stdout::finish(&summary, if certified { 0 } else { EXIT_LMI }, options)
 }
 
 /// The human-readable report.
