@@ -226,7 +226,9 @@ fn parse_every(text: &str) -> Result<usize, String> {
     match text.parse::<usize>() {
         Ok(0) => Err("expected a whole number of at least 1, found 0".to_owned()),
         Ok(k) => Ok(k),
-        Err(_) => Err(format!("expected a whole number of at least 1, found `{text}`")),
+        Err(_) => Err(format!(
+            "expected a whole number of at least 1, found `{text}`"
+        )),
     }
 }
 

@@ -24,7 +24,8 @@ fn syncc(args: &[&str]) -> Output {
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("syncc-outputs-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    std::fs::create_dir_all(&dir)
+        .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
     dir
 }
 
@@ -95,9 +96,16 @@ fn a_project_folder_as_report_is_refused_and_untouched() {
     assert_code(&out, 1);
     let stderr = text(&out.stderr);
     assert!(stderr.contains("sync::cli::target_occupied"), "{stderr}");
-    assert!(stderr.contains("`short.sync`, `src/` and `thesis.tex`"), "{stderr}");
+    assert!(
+        stderr.contains("`short.sync`, `src/` and `thesis.tex`"),
+        "{stderr}"
+    );
     assert_eq!(snapshot(&project), before, "the project folder was changed");
-    assert_eq!(snapshot(&dir).len(), before.len() + 1, "something was left beside it");
+    assert_eq!(
+        snapshot(&dir).len(),
+        before.len() + 1,
+        "something was left beside it"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -110,7 +118,10 @@ fn the_input_file_as_report_is_refused() {
     assert_code(&out, 1);
     let stderr = text(&out.stderr);
     assert!(stderr.contains("sync::cli::target_kind"), "{stderr}");
-    assert!(stderr.contains("is a file, expected a report folder"), "{stderr}");
+    assert!(
+        stderr.contains("is a file, expected a report folder"),
+        "{stderr}"
+    );
     assert_eq!(std::fs::read(&scenario).unwrap_or_default(), before);
     assert_eq!(snapshot(&dir).len(), 1);
     let _ = std::fs::remove_dir_all(dir);
@@ -123,12 +134,27 @@ fn dot_and_dot_dot_are_refused_before_any_work() {
     std::fs::create_dir(&inner).unwrap_or_else(|e| panic!("{e}"));
     let scenario = short_scenario(&dir);
     for target in [".", "..", "./"] {
-        let out = syncc_in(Some(&inner), &["run", &path(&scenario), "-o", target, "--quiet"]);
+        let out = syncc_in(
+            Some(&inner),
+            &["run", &path(&scenario), "-o", target, "--quiet"],
+        );
         assert_code(&out, 1);
         let stderr = text(&out.stderr);
-        assert!(stderr.contains("sync::cli::target_contains_cwd"), "{target}: {stderr}");
+        assert!(
+            stderr.contains("sync::cli::target_contains_cwd"),
+            "{target}: {stderr}"
+        );
     }
-    assert_eq!(snapshot(&dir), [("empty/".to_owned(), vec![]), ("short.sync".to_owned(), std::fs::read(&scenario).unwrap_or_default())]);
+    assert_eq!(
+        snapshot(&dir),
+        [
+            ("empty/".to_owned(), vec![]),
+            (
+                "short.sync".to_owned(),
+                std::fs::read(&scenario).unwrap_or_default()
+            )
+        ]
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -143,7 +169,12 @@ fn a_report_is_replaced_but_not_one_with_files_added() {
     }
     let marker = std::fs::read_to_string(report.join(".syncc-report")).unwrap_or_default();
     assert!(marker.starts_with("syncc-report/1\n"), "{marker}");
-    for file in ["report.json", "report.md", "trajectories.csv", "arm1.stage1.dat-s"] {
+    for file in [
+        "report.json",
+        "report.md",
+        "trajectories.csv",
+        "arm1.stage1.dat-s",
+    ] {
         assert!(marker.lines().any(|l| l == file), "{file} not in {marker}");
     }
     std::fs::write(report.join("notes.txt"), "my notes").unwrap_or_else(|e| panic!("{e}"));
@@ -162,9 +193,15 @@ fn a_report_written_before_markers_is_replaced() {
     let dir = scratch("legacy");
     let scenario = short_scenario(&dir);
     let report = dir.join("report");
-    assert_code(&syncc(&["run", &path(&scenario), "-o", &path(&report), "--quiet"]), 0);
+    assert_code(
+        &syncc(&["run", &path(&scenario), "-o", &path(&report), "--quiet"]),
+        0,
+    );
     std::fs::remove_file(report.join(".syncc-report")).unwrap_or_else(|e| panic!("{e}"));
-    assert_code(&syncc(&["run", &path(&scenario), "-o", &path(&report), "--quiet"]), 0);
+    assert_code(
+        &syncc(&["run", &path(&scenario), "-o", &path(&report), "--quiet"]),
+        0,
+    );
     assert!(report.join(".syncc-report").is_file());
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -182,21 +219,35 @@ fn lmi_and_simulate_outputs_follow_the_same_rules() {
         assert_code(&out, 1);
         assert!(text(&out.stderr).contains("sync::cli::target_is_source"));
     }
-    assert_eq!(std::fs::read_to_string(&other).unwrap_or_default(), "# mine\n");
+    assert_eq!(
+        std::fs::read_to_string(&other).unwrap_or_default(),
+        "# mine\n"
+    );
     // A plain output file is replaced, twice.
     let lmi = dir.join("lmi.txt");
     for _ in 0..2 {
         assert_code(&syncc(&["lmi", &s, "-o", &path(&lmi)]), 0);
     }
-    assert!(std::fs::read_to_string(&lmi).unwrap_or_default().contains("(19)"));
+    assert!(std::fs::read_to_string(&lmi)
+        .unwrap_or_default()
+        .contains("(19)"));
     // An SDPA folder: a project folder is refused, a new one gets a marker.
     let sdpa = dir.join("sdpa");
-    assert_code(&syncc(&["lmi", &s, "--format", "sdpa", "-o", &path(&dir)]), 1);
+    assert_code(
+        &syncc(&["lmi", &s, "--format", "sdpa", "-o", &path(&dir)]),
+        1,
+    );
     for _ in 0..2 {
-        assert_code(&syncc(&["lmi", &s, "--format", "sdpa", "-o", &path(&sdpa)]), 0);
+        assert_code(
+            &syncc(&["lmi", &s, "--format", "sdpa", "-o", &path(&sdpa)]),
+            0,
+        );
     }
     let marker = std::fs::read_to_string(sdpa.join(".syncc-report")).unwrap_or_default();
-    assert!(marker.starts_with("syncc-sdpa/1\narm1.stage1.dat-s\n"), "{marker}");
+    assert!(
+        marker.starts_with("syncc-sdpa/1\narm1.stage1.dat-s\n"),
+        "{marker}"
+    );
     // A report folder is not an SDPA folder.
     let report = dir.join("report");
     assert_code(&syncc(&["run", &s, "-o", &path(&report), "--quiet"]), 0);
@@ -212,10 +263,22 @@ fn lmi_and_simulate_outputs_follow_the_same_rules() {
     assert_code(&out, 1);
     assert!(text(&out.stderr).contains("is a folder, expected a file"));
     let (csv, svg) = (dir.join("t.csv"), dir.join("e.svg"));
-    let out = syncc(&["simulate", &s, "--quiet", "--csv", &path(&csv), "--plot", &path(&svg)]);
+    let out = syncc(&[
+        "simulate",
+        &s,
+        "--quiet",
+        "--csv",
+        &path(&csv),
+        "--plot",
+        &path(&svg),
+    ]);
     assert_code(&out, 0);
-    assert!(std::fs::read_to_string(&csv).unwrap_or_default().starts_with("controller,t,"));
-    assert!(std::fs::read_to_string(&svg).unwrap_or_default().contains("<svg"));
+    assert!(std::fs::read_to_string(&csv)
+        .unwrap_or_default()
+        .starts_with("controller,t,"));
+    assert!(std::fs::read_to_string(&svg)
+        .unwrap_or_default()
+        .contains("<svg"));
     let leftovers: Vec<String> = snapshot(&dir)
         .into_iter()
         .map(|(name, _)| name)
@@ -251,7 +314,10 @@ fn simulate_with_violated_fixed_gains_exits_2() {
     let out = syncc(&["simulate", &example("paper-printed-gains.sync"), "--quiet"]);
     assert_code(&out, 2);
     assert!(text(&out.stderr).contains("sync::lmi::violated"));
-    assert!(text(&out.stdout).contains("tracking-only"), "the table is still printed");
+    assert!(
+        text(&out.stdout).contains("tracking-only"),
+        "the table is still printed"
+    );
 }
 
 /// `TERM=dumb` on a terminal: no colour (util-linux `script` gives the
@@ -273,7 +339,10 @@ fn term_dumb_gets_no_colour() {
         assert_code(&out, 1);
         text(&out.stdout)
     };
-    assert!(on_terminal("xterm-256color").contains('\u{1b}'), "no colour on a terminal");
+    assert!(
+        on_terminal("xterm-256color").contains('\u{1b}'),
+        "no colour on a terminal"
+    );
     let dumb = on_terminal("dumb");
     assert!(!dumb.contains('\u{1b}'), "colour on TERM=dumb: {dumb:?}");
     assert!(dumb.contains("sync::syntax::unexpected"));

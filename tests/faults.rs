@@ -6,7 +6,8 @@
 //! `syncc fmt` on linked files.
 //!
 //! The kill trials use a fixed seed (override: `SYNCC_FAULT_SEED`) and
-//! print it when they fail.
+//! print it when they fail. Linux only (`/dev/full`, `/proc`, tmpfs).
+#![cfg(target_os = "linux")]
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -39,7 +40,8 @@ fn spawn(args: &[&str]) -> Child {
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("syncc-faults-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    std::fs::create_dir_all(&dir)
+        .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
     dir
 }
 
@@ -109,7 +111,10 @@ fn read_report(dir: &Path) -> Option<Report> {
 fn leftovers(target: &Path) -> Vec<String> {
     let prefix = format!(
         ".{}.syncc-",
-        target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+        target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
     );
     let parent = target.parent().unwrap_or(Path::new("."));
     std::fs::read_dir(parent)
@@ -140,12 +145,11 @@ impl Rng {
 }
 
 /// Two complete reference reports (different durations, so different
-/// contents) and the time one run takes.
+/// contents).
 struct References {
     dir: PathBuf,
     sources: [String; 2],
     reports: [Report; 2],
-    run_time: Duration,
 }
 
 fn references(name: &str) -> References {
@@ -155,12 +159,9 @@ fn references(name: &str) -> References {
         scenario(&dir, "new", "0.3 s"),
     ];
     let mut reports = Vec::new();
-    let mut run_time = Duration::ZERO;
     for (i, source) in sources.iter().enumerate() {
         let target = dir.join(format!("reference{i}"));
-        let started = Instant::now();
         assert_code(&syncc(&["run", source, "-o", &path(&target), "--quiet"]), 0);
-        run_time = run_time.max(started.elapsed());
         reports.push(read_report(&target).unwrap_or_default());
     }
     assert_ne!(reports[0], reports[1]);
@@ -169,8 +170,46 @@ fn references(name: &str) -> References {
         dir,
         sources,
         reports,
-        run_time,
     }
+}
+
+/// The staging folder of process `pid` beside `target`, if it exists.
+fn staging_of(target: &Path, pid: u32) -> Option<PathBuf> {
+    let name = target.file_name()?.to_string_lossy().into_owned();
+    let prefix = format!(".{name}.syncc-staging-{pid}-");
+    std::fs::read_dir(target.parent()?)
+        .ok()?
+        .flatten()
+        .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .map(|e| e.path())
+}
+
+/// Polls every millisecond until `ready` holds, the child exits or
+/// `timeout` passes; whether the child is still running.
+fn wait_for(child: &mut Child, timeout: Duration, mut ready: impl FnMut() -> bool) -> bool {
+    let started = Instant::now();
+    loop {
+        if matches!(child.try_wait(), Ok(Some(_))) {
+            return false;
+        }
+        if ready() || started.elapsed() >= timeout {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// Where a trial kills the run.
+#[derive(Clone, Copy, Debug)]
+enum KillPoint {
+    /// After a random delay from the start.
+    Anywhere,
+    /// At a random moment after the staging folder appears (simulating,
+    /// streaming the CSV, writing the files).
+    WhileWriting,
+    /// Within a few milliseconds of the marker being written, which comes
+    /// right before the swap and the removal of the old tree.
+    AtTheSwap,
 }
 
 #[test]
@@ -183,40 +222,91 @@ fn kill_nine_at_random_points_leaves_the_old_or_the_new_report() {
     let mut rng = Rng(seed);
     let refs = references("kill");
     let target = refs.dir.join("report");
-    assert_code(&syncc(&["run", &refs.sources[0], "-o", &path(&target), "--quiet"]), 0);
+    // A calibration run: how long a run takes, and when it starts writing.
+    let started = Instant::now();
+    let mut child = spawn(&["run", &refs.sources[0], "-o", &path(&target), "--quiet"]);
+    let pid = child.id();
+    wait_for(&mut child, Duration::from_secs(600), || {
+        staging_of(&target, pid).is_some()
+    });
+    let staged_after = started.elapsed();
+    let code = child.wait().ok().and_then(|s| s.code());
+    assert_eq!(code, Some(0));
+    let run = started.elapsed();
+    let writing = run.saturating_sub(staged_after);
     let mut current = 0;
+    // Outcomes: old report kept, new report in place though killed, run
+    // finished before the kill.
     let mut outcomes = [0usize; 3];
-    let run = refs.run_time.as_secs_f64();
     for trial in 0..TRIALS {
         let next = 1 - current;
-        // Half the kills anywhere, half in the last part, where the files
-        // are written and the report is swapped in.
-        let delay = if trial % 2 == 0 {
-            rng.between(0.0, 1.1 * run)
-        } else {
-            rng.between(0.6 * run, 1.1 * run)
-        };
+        let point = [
+            KillPoint::Anywhere,
+            KillPoint::WhileWriting,
+            KillPoint::AtTheSwap,
+        ][trial % 3];
         let mut child = spawn(&["run", &refs.sources[next], "-o", &path(&target), "--quiet"]);
-        std::thread::sleep(Duration::from_secs_f64(delay));
+        let pid = child.id();
+        let forever = Duration::from_secs(600);
+        let running = match point {
+            KillPoint::Anywhere => {
+                let delay = Duration::from_secs_f64(rng.between(0.0, 1.1) * run.as_secs_f64());
+                wait_for(&mut child, delay, || false)
+            }
+            KillPoint::WhileWriting => {
+                wait_for(&mut child, forever, || staging_of(&target, pid).is_some())
+                    && wait_for(
+                        &mut child,
+                        Duration::from_secs_f64(rng.between(0.0, 1.1) * writing.as_secs_f64()),
+                        || false,
+                    )
+            }
+            KillPoint::AtTheSwap => {
+                let marker_written = || {
+                    staging_of(&target, pid)
+                        .and_then(|s| std::fs::metadata(s.join(".syncc-report")).ok())
+                        .is_some_and(|m| m.len() > 0)
+                };
+                wait_for(&mut child, forever, marker_written)
+                    && wait_for(
+                        &mut child,
+                        Duration::from_micros(rng.between(0.0, 5000.0) as u64),
+                        || false,
+                    )
+            }
+        };
         let _ = child.kill();
-        let status = child.wait().ok();
+        let status = child.wait().ok().and_then(|s| s.code());
         let found = read_report(&target);
-        let which = refs.reports.iter().position(|r| Some(r) == found.as_ref());
-        let Some(which) = which else {
+        let Some(which) = refs.reports.iter().position(|r| Some(r) == found.as_ref()) else {
             panic!(
-                "trial {trial} (seed {seed}, kill after {delay:.3} s): the target is neither the old nor the new report: {:?}",
+                "trial {trial} (seed {seed}, {point:?}): the target is neither the old nor the new report: {:?}",
                 found.map(|r| r.keys().cloned().collect::<Vec<_>>())
             );
         };
-        outcomes[if which == current { 0 } else if status.and_then(|s| s.code()) == Some(0) { 2 } else { 1 }] += 1;
+        let outcome = if which == current {
+            0
+        } else if running && status != Some(0) {
+            1
+        } else {
+            2
+        };
+        outcomes[outcome] += 1;
         current = which;
     }
     // A run to the end removes every leftover of the killed ones.
-    assert_code(&syncc(&["run", &refs.sources[0], "-o", &path(&target), "--quiet"]), 0);
+    assert_code(
+        &syncc(&["run", &refs.sources[0], "-o", &path(&target), "--quiet"]),
+        0,
+    );
     assert_eq!(leftovers(&target), Vec::<String>::new());
     say(&format!(
-        "faults: {TRIALS} kill -9 trials (seed {seed}, one run {:.2} s): old report kept {}, new report committed before the kill {}, run finished {}",
-        run, outcomes[0], outcomes[1], outcomes[2]
+        "faults: {TRIALS} kill -9 trials (seed {seed}; a run {:.2} s, writing from {:.2} s): old report kept {}, new report in place though killed {}, run finished first {}",
+        run.as_secs_f64(),
+        staged_after.as_secs_f64(),
+        outcomes[0],
+        outcomes[1],
+        outcomes[2]
     ));
     let _ = std::fs::remove_dir_all(&refs.dir);
 }
@@ -245,7 +335,14 @@ impl Tmpfs {
     fn mount(dir: &Path, bytes: u64) -> Option<Tmpfs> {
         std::fs::create_dir_all(dir).ok()?;
         let ok = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs", &path(dir)])
+            .args([
+                "-t",
+                "tmpfs",
+                "-o",
+                &format!("size={bytes}"),
+                "tmpfs",
+                &path(dir),
+            ])
             .stderr(Stdio::null())
             .status()
             .is_ok_and(|s| s.success());
@@ -285,7 +382,10 @@ fn full_and_read_only_targets_fail_cleanly_and_keep_the_old_report() {
         return;
     };
     let target = mount.0.join("report");
-    assert_code(&syncc(&["run", &refs.sources[0], "-o", &path(&target), "--quiet"]), 0);
+    assert_code(
+        &syncc(&["run", &refs.sources[0], "-o", &path(&target), "--quiet"]),
+        0,
+    );
     let old = read_report(&target);
     assert_eq!(old.as_ref(), Some(&refs.reports[0]));
 
@@ -294,16 +394,33 @@ fn full_and_read_only_targets_fail_cleanly_and_keep_the_old_report() {
     let stderr = text(&out.stderr);
     assert!(stderr.contains("sync::cli::write"), "{stderr}");
     assert!(stderr.contains("no space left on device"), "{stderr}");
-    assert_eq!(read_report(&target), old, "a full disk changed the old report");
+    assert_eq!(
+        read_report(&target),
+        old,
+        "a full disk changed the old report"
+    );
     assert_eq!(leftovers(&target), Vec::<String>::new());
 
+    // Fill what is left, then a CSV cannot be written either.
+    let filler = mount.0.join("filler");
+    if let Ok(mut f) = std::fs::File::create(&filler) {
+        let block = vec![0u8; 4096];
+        while f.write_all(&block).is_ok() {}
+    }
     let csv = mount.0.join("big.csv");
-    let out = syncc(&["simulate", &refs.sources[1], "--quiet", "--csv", &path(&csv)]);
+    let out = syncc(&[
+        "simulate",
+        &refs.sources[1],
+        "--quiet",
+        "--csv",
+        &path(&csv),
+    ]);
     assert_code(&out, 1);
     assert!(text(&out.stderr).contains("no space left on device"));
     assert!(!csv.exists());
     assert_eq!(leftovers(&csv), Vec::<String>::new());
 
+    std::fs::remove_file(&filler).unwrap_or_else(|e| panic!("{e}"));
     mount.remount_read_only();
     let out = syncc(&["run", &refs.sources[1], "-o", &path(&target), "--quiet"]);
     assert_code(&out, 1);
@@ -326,7 +443,10 @@ fn outputs_to_dev_full_are_write_errors() {
         assert_code(&out, 1);
         let stderr = text(&out.stderr);
         assert!(stderr.contains("sync::cli::write"), "{args:?}: {stderr}");
-        assert!(stderr.contains("no space left on device"), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("no space left on device"),
+            "{args:?}: {stderr}"
+        );
     }
 }
 
@@ -362,14 +482,13 @@ fn a_closed_stdout_ends_every_subcommand_quietly_with_141() {
     let dir = scratch("pipe");
     for args in every_subcommand(&dir) {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let mut child = command(&args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
+        // A pipe whose reader is gone before syncc starts.
+        let (reader, writer) = rustix::pipe::pipe().unwrap_or_else(|e| panic!("pipe: {e}"));
+        drop(reader);
+        let out = command(&args)
+            .stdout(Stdio::from(writer))
+            .output()
             .unwrap_or_else(|e| panic!("cannot run syncc: {e}"));
-        // The reader goes away before syncc writes anything.
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
         assert_code(&out, 141);
         assert_eq!(text(&out.stderr), "", "{args:?}");
     }
@@ -406,7 +525,10 @@ fn a_full_stdout_is_a_coded_error_for_every_subcommand() {
         assert_code(&out, 1);
         let stderr = text(&out.stderr);
         assert!(stderr.contains("sync::cli::stdout"), "{args:?}: {stderr}");
-        assert!(stderr.contains("no space left on device"), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("no space left on device"),
+            "{args:?}: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
     let _ = std::fs::remove_dir_all(dir);
@@ -418,21 +540,26 @@ fn every_subcommand_runs_under_a_400_mb_address_space_limit() {
     let short = scenario(&dir, "short", "0.2 s");
     let report = path(&dir.join("report"));
     let paper = example("paper.sync");
+    let formatted = path(&dir.join("formatted.sync"));
+    std::fs::write(&formatted, "scenario   s {\n}\n").unwrap_or_else(|e| panic!("{e}"));
     for args in [
-        vec!["check", paper.as_str()],
+        vec!["fmt", formatted.as_str()],
+        vec!["fmt", "--check", &formatted],
+        vec!["check", &paper],
         vec!["vertices", &paper],
         vec!["lmi", &paper],
         vec!["solve", &paper],
         vec!["simulate", &short, "--quiet"],
         vec!["run", &short, "-o", &report, "--quiet"],
-        vec!["fmt", "--check", &paper],
     ] {
         let mut limited = Command::new("sh");
         limited
             .args(["-c", "ulimit -v 400000 && exec \"$0\" \"$@\"", BIN])
             .args(&args)
             .env("NO_COLOR", "1");
-        let out = limited.output().unwrap_or_else(|e| panic!("cannot run sh: {e}"));
+        let out = limited
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run sh: {e}"));
         assert_code(&out, 0);
     }
     let _ = std::fs::remove_dir_all(dir);
@@ -472,7 +599,9 @@ fn run_memory_does_not_grow_with_the_duration() {
         let child = spawn(&["run", &source, "-o", &path(&target), "--quiet"]);
         let (peak, code) = peak_memory(child);
         assert_eq!(code, Some(0));
-        let csv = std::fs::metadata(target.join("trajectories.csv")).map(|m| m.len()).unwrap_or(0);
+        let csv = std::fs::metadata(target.join("trajectories.csv"))
+            .map(|m| m.len())
+            .unwrap_or(0);
         peaks.push((peak, csv));
     }
     let ((short, short_csv), (long, long_csv)) = (peaks[0], peaks[1]);
@@ -505,7 +634,10 @@ fn fmt_writes_through_a_symlink_and_keeps_mode_and_hard_links() {
     std::os::unix::fs::symlink("real.sync", &link).unwrap_or_else(|e| panic!("{e}"));
     assert_code(&syncc(&["fmt", &path(&link)]), 0);
     assert!(std::fs::symlink_metadata(&link).is_ok_and(|m| m.file_type().is_symlink()));
-    assert_eq!(std::fs::read_to_string(&real).unwrap_or_default(), formatted);
+    assert_eq!(
+        std::fs::read_to_string(&real).unwrap_or_default(),
+        formatted
+    );
     let mode = std::fs::metadata(&real).map(|m| m.permissions().mode() & 0o777);
     assert!(matches!(mode, Ok(0o640)), "{mode:?}");
 

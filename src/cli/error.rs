@@ -81,7 +81,10 @@ pub enum CliError {
     },
     /// The target has no name to replace (`/`).
     #[error("`{path}` cannot be an output: it names no file or folder")]
-    #[diagnostic(code(sync::cli::target_unnamed), help("give a path such as `out/report`"))]
+    #[diagnostic(
+        code(sync::cli::target_unnamed),
+        help("give a path such as `out/report`")
+    )]
     TargetUnnamed {
         /// The target as given.
         path: String,
@@ -203,15 +206,16 @@ mod tests {
 
     #[test]
     fn occupied_folder_names_what_is_there() {
-        let text = plain(&CliError::TargetOccupied {
+        let error = CliError::TargetOccupied {
             path: "thesis".to_owned(),
             found: vec!["src/".to_owned(), "thesis.tex".to_owned()],
             more: 0,
-        });
+        };
+        let text = plain(&error);
         assert!(text.contains("sync::cli::target_occupied"), "{text}");
-        assert!(
-            text.contains("it holds `src/` and `thesis.tex`"),
-            "{text}"
+        assert_eq!(
+            error.to_string(),
+            "`thesis` is not empty and not a syncc report: it holds `src/` and `thesis.tex`"
         );
     }
 
@@ -230,7 +234,11 @@ mod tests {
             message: "boom".to_owned(),
         };
         assert_eq!(bug.exit_code(), 101);
-        assert!(plain(&bug).contains("this is a bug in syncc, please report it: boom"));
+        assert!(plain(&bug).contains("sync::cli::internal"));
+        assert_eq!(
+            bug.to_string(),
+            "this is a bug in syncc, please report it: boom"
+        );
         let write = CliError::Write {
             path: "x".to_owned(),
             reason: "no space left on device".to_owned(),

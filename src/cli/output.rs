@@ -348,7 +348,15 @@ pub fn simulate(
         .csv
         .map(|path| Target::file(path, inputs()))
         .transpose()
-        .and_then(|csv| Ok((csv, request.plot.map(|p| Target::file(p, inputs())).transpose()?)));
+        .and_then(|csv| {
+            Ok((
+                csv,
+                request
+                    .plot
+                    .map(|p| Target::file(p, inputs()))
+                    .transpose()?,
+            ))
+        });
     let (csv, plot) = match targets {
         Ok(pair) => pair,
         Err(e) => return error::report(&e, options),
@@ -410,6 +418,10 @@ pub fn simulate(
     };
     // Fixed gains that violate the LMIs were simulated (the diagnostic is
     // printed): the verdict is still "violated", as for `run`.
-    let code = if all_certified(&solutions) { 0 } else { EXIT_LMI };
+    let code = if all_certified(&solutions) {
+        0
+    } else {
+        EXIT_LMI
+    };
     stdout::finish(&text, code, options)
 }

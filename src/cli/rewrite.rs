@@ -141,10 +141,7 @@ mod tests {
     use super::*;
 
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!(
-            "syncc-rewrite-{name}-{}",
-            std::process::id()
-        ));
+        let dir = std::env::temp_dir().join(format!("syncc-rewrite-{name}-{}", std::process::id()));
         let _ = fs::remove_dir_all(&dir);
         fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
         dir

@@ -241,7 +241,8 @@ impl Target {
                 let text = fs::read_to_string(self.path.join(MARKER)).unwrap_or_default();
                 let mut lines = text.lines();
                 let schema = lines.next().unwrap_or_default();
-                if schema_kind(schema) != schema_kind(kind.schema()) || schema_kind(schema).is_empty()
+                if schema_kind(schema) != schema_kind(kind.schema())
+                    || schema_kind(schema).is_empty()
                 {
                     return Err(CliError::TargetKind {
                         path: self.shown.clone(),
@@ -381,7 +382,8 @@ impl Target {
         leftovers.sort();
         for (path, old) in leftovers {
             if old {
-                if fs::symlink_metadata(&self.path).is_err() && fs::rename(&path, &self.path).is_ok()
+                if fs::symlink_metadata(&self.path).is_err()
+                    && fs::rename(&path, &self.path).is_ok()
                 {
                     continue;
                 }
@@ -433,15 +435,24 @@ fn list(dir: &Path) -> io::Result<Vec<Entry>> {
 /// A folder of this kind written before folders had a marker: only the
 /// files syncc writes, and for a report a `report.json` of the schema.
 fn is_legacy(dir: &Path, entries: &[Entry], kind: FolderKind) -> bool {
-    if !entries.iter().all(|e| !e.is_dir && kind.is_legacy_file(&e.name)) {
+    if !entries
+        .iter()
+        .all(|e| !e.is_dir && kind.is_legacy_file(&e.name))
+    {
         return false;
     }
     match kind {
         FolderKind::Sdpa => true,
         FolderKind::Report => File::open(dir.join("report.json"))
             .ok()
-            .and_then(|f| serde_json::from_reader::<_, serde_json::Value>(io::BufReader::new(f)).ok())
-            .is_some_and(|v| v["schema"].as_str().is_some_and(|s| schema_kind(s) == "syncc-report")),
+            .and_then(|f| {
+                serde_json::from_reader::<_, serde_json::Value>(io::BufReader::new(f)).ok()
+            })
+            .is_some_and(|v| {
+                v["schema"]
+                    .as_str()
+                    .is_some_and(|s| schema_kind(s) == "syncc-report")
+            }),
     }
 }
 
@@ -581,7 +592,11 @@ impl StagedWriter {
     /// Flushes and `fsync`s; the first error met, if any.
     fn finish(&mut self) -> Result<(), CliError> {
         if self.error.is_none() {
-            if let Err(e) = self.out.flush().and_then(|()| self.out.get_ref().sync_all()) {
+            if let Err(e) = self
+                .out
+                .flush()
+                .and_then(|()| self.out.get_ref().sync_all())
+            {
                 // A device (a pipe, /dev/null) cannot be synced: only real
                 // write errors count.
                 if self.out.get_ref().metadata().is_ok_and(|m| m.is_file())
@@ -600,7 +615,10 @@ impl StagedWriter {
     fn record<T>(&mut self, result: io::Result<T>) -> io::Result<T> {
         if let Err(e) = &result {
             if self.error.is_none() {
-                self.error = Some(io::Error::new(e.kind(), e.to_string()));
+                self.error = Some(match e.raw_os_error() {
+                    Some(code) => io::Error::from_raw_os_error(code),
+                    None => io::Error::new(e.kind(), e.to_string()),
+                });
             }
         }
         result
@@ -977,7 +995,10 @@ mod tests {
         fs::write(dir.join("file"), "x").unwrap_or_else(|e| panic!("{e}"));
         assert!(matches!(
             check("file", FolderKind::Report),
-            Err(CliError::TargetKind { found: "a file", .. })
+            Err(CliError::TargetKind {
+                found: "a file",
+                ..
+            })
         ));
 
         report_at(&dir.join("report"), "r");
@@ -994,8 +1015,11 @@ mod tests {
 
         // A report of syncc 0.1 (no marker).
         fs::create_dir(dir.join("legacy")).unwrap_or_else(|e| panic!("{e}"));
-        fs::write(dir.join("legacy/report.json"), r#"{"schema": "syncc-report/1"}"#)
-            .unwrap_or_else(|e| panic!("{e}"));
+        fs::write(
+            dir.join("legacy/report.json"),
+            r#"{"schema": "syncc-report/1"}"#,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
         fs::write(dir.join("legacy/arm1.stage2.dat-s"), "").unwrap_or_else(|e| panic!("{e}"));
         assert!(check("legacy", FolderKind::Report).is_ok());
         fs::write(dir.join("legacy/report.json"), "{}").unwrap_or_else(|e| panic!("{e}"));
@@ -1025,7 +1049,10 @@ mod tests {
         ));
         assert!(matches!(
             Target::file(&dir.to_string_lossy(), []),
-            Err(CliError::TargetKind { found: "a folder", .. })
+            Err(CliError::TargetKind {
+                found: "a folder",
+                ..
+            })
         ));
         let out = dir.join("out.csv");
         fs::write(&out, "old").unwrap_or_else(|e| panic!("{e}"));

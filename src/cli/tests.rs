@@ -51,10 +51,15 @@ fn the_worker_returns_its_exit_code() {
 fn a_panic_in_the_worker_or_its_threads_is_an_internal_error() {
     panic::install();
     let before = panic::count();
-    assert_eq!(guarded(|| panic!("boom in the worker"), PLAIN), EXIT_INTERNAL);
+    assert_eq!(
+        guarded(|| panic!("boom in the worker"), PLAIN),
+        EXIT_INTERNAL
+    );
     let nested = || {
         let inner = std::thread::spawn(|| -> u8 { panic!("boom in a thread") });
-        inner.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
+        inner
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e))
     };
     assert_eq!(guarded(nested, PLAIN), EXIT_INTERNAL);
     assert!(panic::count() >= before + 2);
