@@ -492,6 +492,16 @@ fn a_closed_stdout_ends_every_subcommand_quietly_with_141() {
         assert_code(&out, 141);
         assert_eq!(text(&out.stderr), "", "{args:?}");
     }
+    // A CSV written to standard output, closed: quiet too.
+    let short = scenario(&dir, "short", "0.2 s");
+    let (reader, writer) = rustix::pipe::pipe().unwrap_or_else(|e| panic!("pipe: {e}"));
+    drop(reader);
+    let out = command(&["simulate", &short, "--quiet", "--csv", "/dev/stdout"])
+        .stdout(Stdio::from(writer))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run syncc: {e}"));
+    assert_code(&out, 141);
+    assert_eq!(text(&out.stderr), "");
     // `run` had written its report before it printed the summary.
     assert!(dir.join("report/report.json").is_file());
     // The shell pipeline of the issue.

@@ -2,7 +2,7 @@
 //! refused, files and streams that cannot be written, a panic. Data-only
 //! variants, rendered like every other diagnostic; each knows its exit code.
 
-use super::{EXIT_INPUT, EXIT_INTERNAL};
+use super::{EXIT_INPUT, EXIT_INTERNAL, EXIT_PIPE};
 use miette::Diagnostic;
 use std::fmt::Write as _;
 use syncc::diag::RenderOptions;
@@ -112,6 +112,14 @@ pub enum CliError {
         /// Why (lowercase).
         reason: String,
     },
+    /// The reader of a pipe went away (`--csv /dev/stdout | head`): the
+    /// command ends quietly, like a closed standard output.
+    #[error("the reader of `{path}` went away")]
+    #[diagnostic(code(sync::cli::closed))]
+    Closed {
+        /// The path.
+        path: String,
+    },
     /// Standard output could not be written (not a closed pipe: that ends
     /// the program quietly).
     #[error("cannot write to standard output: {reason}")]
@@ -137,15 +145,20 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Internal { .. } => EXIT_INTERNAL,
+            CliError::Closed { .. } => EXIT_PIPE,
             _ => EXIT_INPUT,
         }
     }
 
-    /// A write failure of `path`.
+    /// A write failure of `path` (a closed pipe is [`CliError::Closed`]).
     pub fn write(path: &std::path::Path, error: &std::io::Error) -> Self {
-        CliError::Write {
-            path: path.display().to_string(),
-            reason: super::io_reason(error),
+        let path = path.display().to_string();
+        match error.kind() {
+            std::io::ErrorKind::BrokenPipe => CliError::Closed { path },
+            _ => CliError::Write {
+                path,
+                reason: super::io_reason(error),
+            },
         }
     }
 }
@@ -184,9 +197,12 @@ pub fn render(error: &CliError, options: RenderOptions) -> String {
     out
 }
 
-/// Prints `error` on standard error and returns its exit code.
+/// Prints `error` on standard error (nothing for a closed pipe) and
+/// returns its exit code.
 pub fn report(error: &CliError, options: RenderOptions) -> u8 {
-    super::stdout::eprint(&render(error, options));
+    if !matches!(error, CliError::Closed { .. }) {
+        super::stdout::eprint(&render(error, options));
+    }
     error.exit_code()
 }
 

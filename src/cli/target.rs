@@ -465,6 +465,11 @@ fn resolve(given: &str) -> Result<PathBuf, CliError> {
     let resolved = match fs::symlink_metadata(path) {
         Ok(_) => match fs::canonicalize(path) {
             Ok(p) => p,
+            // A link the kernel resolves but no path names (`/dev/stdout`
+            // on a pipe: `/proc/self/fd/1` -> `pipe:[...]`).
+            Err(_) if fs::metadata(path).is_ok() => {
+                std::path::absolute(path).map_err(|e| CliError::write(path, &e))?
+            }
             Err(e) if e.kind() == io::ErrorKind::NotFound => {
                 return Err(CliError::TargetKind {
                     path: given.to_owned(),
