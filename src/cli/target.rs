@@ -27,8 +27,8 @@
 //!   staging entries of the same target. Concurrent runs on one target thus
 //!   compute in parallel, commit one after the other (a later one waits,
 //!   saying so), and the target ends as the complete output of the last.
-//!   Without `flock` (not Unix) nothing is locked and stale entries are left
-//!   alone.
+//!   Without `flock` (not Unix, or a file system that refuses it) nothing
+//!   is locked and stale entries are left alone.
 //!
 //! `rustix` gives `renameat2` and `flock` as safe functions; it is already
 //! in the dependency tree (through `tempfile`), where `nix` would add a crate.
@@ -306,7 +306,9 @@ impl Target {
             files: Vec::new(),
             committed: false,
         };
-        if !sys::try_lock(&staging.marker).map_err(|e| self.write_error(&e))? {
+        // A file system without `flock` leaves it unlocked: then no other
+        // run takes it for stale either (see `is_stale`).
+        if let Ok(false) = sys::try_lock(&staging.marker) {
             return Err(CliError::Internal {
                 message: "a fresh staging folder is locked by someone else".to_owned(),
             });
@@ -334,7 +336,7 @@ impl Target {
                 let parent_lock = self.lock_parent()?;
                 let path = self.parent().join(staging_name(&self.name(), "staging"));
                 let file = File::create(&path).map_err(|e| self.write_error(&e))?;
-                let locked = sys::try_lock(&file).map_err(|e| self.write_error(&e))?;
+                let locked = sys::try_lock(&file).unwrap_or(true);
                 drop(parent_lock);
                 let staging = FileStaging {
                     target: self.clone(),
@@ -565,7 +567,9 @@ impl ParentLock {
                 ));
                 sys::lock(&file).map_err(|e| CliError::write(parent, &e))?;
             }
-            Err(e) => return Err(CliError::write(parent, &e)),
+            // A file system without `flock` (some network ones): go on
+            // unlocked, as where the folder cannot be opened.
+            Err(_) => return Ok(ParentLock { _file: None }),
         }
         Ok(ParentLock { _file: Some(file) })
     }
