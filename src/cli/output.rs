@@ -1,32 +1,15 @@
-//! The `vertices`, `lmi`, `solve` and `simulate` subcommands' output, and
-//! atomic file writing (temporary name, then rename).
+//! The `vertices`, `lmi`, `solve` and `simulate` subcommands' output. Files
+//! are written through [`super::target`], text through [`super::stdout`].
 
-use super::{CliError, Format, LmiFormat, Report, EXIT_LMI, EXIT_SIMULATION};
+use super::error::CliError;
+use super::stdout::{self, eprint};
+use super::target::{FolderKind, Target};
+use super::{Format, LmiFormat, Report, EXIT_LMI, EXIT_SIMULATION};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use syncc::lmi::{self, RobotSolution, SolveOptions};
 use syncc::pipeline::{self, Prepared};
-use syncc::simulate::{self, Comparison, Controller, CsvSink, MemorySink, Tee, TrajectorySink};
-
-/// Writes `contents` to `path` through a temporary file in the same folder
-/// and a rename, so that `path` is never left half-written.
-pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<(), CliError> {
-    let tmp = temporary_name(path);
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(contents).and_then(|()| f.sync_all()))
-        .and_then(|()| std::fs::rename(&tmp, path));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(CliError::write(path, &e));
-    }
-    Ok(())
-}
-
-/// `folder/.name.tmp-PID`.
-pub fn temporary_name(path: &std::path::Path) -> std::path::PathBuf {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("syncc");
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
+use syncc::simulate::{self, Comparison, Controller, CsvSink, Tee, TrajectorySink};
 
 /// The robots selected by `--robot` (all when `None`), or an error.
 fn selected(prepared: &Prepared, robot: Option<&str>) -> Result<Vec<usize>, CliError> {
@@ -53,8 +36,8 @@ pub fn vertices(prepared: &Prepared, robot: Option<&str>, format: Format, report
         Ok(c) => c,
         Err(e) => return report.fail(&e),
     };
-    match format {
-        Format::Text => print!("{}", vertices_text(prepared, &chosen)),
+    let text = match format {
+        Format::Text => vertices_text(prepared, &chosen),
         Format::Json => {
             let robots: Vec<serde_json::Value> = chosen
                 .iter()
@@ -65,10 +48,10 @@ pub fn vertices(prepared: &Prepared, robot: Option<&str>, format: Format, report
                     })
                 })
                 .collect();
-            println!("{}", pretty(&serde_json::json!({ "robots": robots })));
+            pretty(&serde_json::json!({ "robots": robots })) + "\n"
         }
-    }
-    0
+    };
+    stdout::finish(&text, 0, report.options)
 }
 
 /// The text of `syncc vertices` for the given robots.
@@ -89,15 +72,32 @@ pub fn pretty(value: &serde_json::Value) -> String {
     serde_json::to_string_pretty(value).unwrap_or_else(|_| "null".to_owned())
 }
 
+/// What `syncc lmi` was asked for.
+pub struct LmiRequest<'a> {
+    /// Only this robot.
+    pub robot: Option<&'a str>,
+    /// Output format.
+    pub format: LmiFormat,
+    /// The file (a folder for SDPA) to write instead of stdout.
+    pub output: Option<&'a str>,
+    /// The files the run reads, which `output` may not replace.
+    pub inputs: &'a [String],
+}
+
 /// `syncc lmi`.
-pub fn lmi(
-    prepared: &Prepared,
-    robot: Option<&str>,
-    format: LmiFormat,
-    output: Option<&str>,
-    report: &Report,
-) -> u8 {
-    let chosen = match selected(prepared, robot) {
+pub fn lmi(prepared: &Prepared, request: &LmiRequest<'_>, report: &Report) -> u8 {
+    let target = match request.output {
+        None => Ok(None),
+        Some(path) if request.format == LmiFormat::Sdpa => {
+            Target::folder(path, FolderKind::Sdpa).map(Some)
+        }
+        Some(path) => Target::file(path, request.inputs.iter().map(String::as_str)).map(Some),
+    };
+    let target = match target {
+        Ok(t) => t,
+        Err(e) => return report.fail(&e),
+    };
+    let chosen = match selected(prepared, request.robot) {
         Ok(c) => c,
         Err(e) => return report.fail(&e),
     };
@@ -111,7 +111,7 @@ pub fn lmi(
             }
         }
     }
-    let text = match format {
+    let text = match request.format {
         LmiFormat::Text => programs
             .iter()
             .map(|(_, p)| lmi::program_text(p))
@@ -124,17 +124,17 @@ pub fn lmi(
         }
         LmiFormat::Sdpa => {
             let files = sdpa_files(prepared, &programs);
-            if let Some(folder) = output {
-                let folder = std::path::Path::new(folder);
-                if let Err(e) = std::fs::create_dir_all(folder) {
-                    return report.fail(&CliError::write(folder, &e));
-                }
-                for (name, contents) in &files {
-                    if let Err(e) = write_atomic(&folder.join(name), contents.as_bytes()) {
-                        return report.fail(&e);
+            if let Some(folder) = &target {
+                let written = folder.stage_folder().and_then(|mut staging| {
+                    for (name, contents) in &files {
+                        staging.write(name, contents.as_bytes())?;
                     }
-                }
-                return 0;
+                    staging.commit()
+                });
+                return match written {
+                    Ok(()) => 0,
+                    Err(e) => report.fail(&e),
+                };
             }
             files
                 .iter()
@@ -143,15 +143,15 @@ pub fn lmi(
                 .join("\n")
         }
     };
-    match output {
-        Some(path) => match write_atomic(std::path::Path::new(path), text.as_bytes()) {
+    match target {
+        Some(file) => match file
+            .stage_file()
+            .and_then(|staging| staging.write_all_and_commit(text.as_bytes()))
+        {
             Ok(()) => 0,
             Err(e) => report.fail(&e),
         },
-        None => {
-            print!("{text}");
-            0
-        }
+        None => stdout::finish(&text, 0, report.options),
     }
 }
 
@@ -196,11 +196,19 @@ pub fn solutions(
         }
     }
     report.print(failed);
-    match format {
-        Format::Text => print!("{}", lmi::solutions_text(&ok)),
-        Format::Json => println!("{}", pretty(&lmi::solutions_json(&ok))),
-    }
-    code
+    let text = match format {
+        Format::Text => lmi::solutions_text(&ok),
+        Format::Json => pretty(&lmi::solutions_json(&ok)) + "\n",
+    };
+    stdout::finish(&text, code, report.options)
+}
+
+/// Whether every robot's LMIs are certified (solved, or fixed gains that
+/// satisfy them).
+pub fn all_certified(solutions: &[Result<RobotSolution, lmi::LmiError>]) -> bool {
+    solutions
+        .iter()
+        .all(|s| matches!(s, Ok(s) if !s.status.is_failure()))
 }
 
 /// What `syncc simulate` was asked for.
@@ -215,6 +223,8 @@ pub struct SimulateRequest<'a> {
     pub every: usize,
     /// No progress bar.
     pub quiet: bool,
+    /// The files the run reads, which the outputs may not replace.
+    pub inputs: &'a [String],
 }
 
 /// The synchronising gains of every robot, or the exit code when some
@@ -232,7 +242,7 @@ pub fn gains_or_exit(
             missing.push(prepared.scenario.robots[i].name.as_str());
             match &solutions[i] {
                 Err(e) => failed.push(e),
-                Ok(s) => eprint!("{}", s.to_text()),
+                Ok(s) => eprint(&s.to_text()),
             }
         }
     }
@@ -276,7 +286,7 @@ pub fn run_simulation(
             b.set_position((f * 1000.0) as u64);
         }
     };
-    let mut memory = MemorySink::new();
+    let mut memory = super::figure::FigureSink::new();
     let mut csv_sink = csv.map(CsvSink::new);
     let result = {
         let mut tee;
@@ -298,7 +308,7 @@ pub fn run_simulation(
     let svg = if figure {
         let runs: Vec<&simulate::Trajectory> = [Controller::TrackingOnly, Controller::Synchronised]
             .iter()
-            .filter_map(|c| memory.get(*c))
+            .filter_map(|c| memory.samples().get(*c))
             .collect();
         let title = format!(
             "{}: synchronisation error |e_i - e_j|",
@@ -321,57 +331,85 @@ pub fn simulate(
     report: &Report,
     verdicts: &dyn Fn(&[super::SolveResult]),
 ) -> u8 {
+    let inputs = || request.inputs.iter().map(String::as_str);
+    let targets = request
+        .csv
+        .map(|path| Target::file(path, inputs()))
+        .transpose()
+        .and_then(|csv| {
+            Ok((
+                csv,
+                request
+                    .plot
+                    .map(|p| Target::file(p, inputs()))
+                    .transpose()?,
+            ))
+        });
+    let (csv, plot) = match targets {
+        Ok(pair) => pair,
+        Err(e) => return report.fail(&e),
+    };
+    if let (Some(c), Some(p)) = (&csv, &plot) {
+        if c.same_path(p) {
+            let same = CliError::SameOutput {
+                path: p.shown().to_owned(),
+                first: "--csv",
+                second: "--plot",
+            };
+            return report.fail(&same);
+        }
+    }
     let solutions = pipeline::solve(prepared);
     verdicts(&solutions);
     let gains = match gains_or_exit(&solutions, prepared, report) {
         Ok(g) => g,
         Err(code) => return code,
     };
-    let mut csv_file = None;
-    if let Some(path) = request.csv {
-        let path = std::path::Path::new(path);
-        let tmp = temporary_name(path);
-        match std::fs::File::create(&tmp) {
-            Ok(f) => csv_file = Some((std::io::BufWriter::new(f), tmp)),
-            Err(e) => return report.fail(&CliError::write(path, &e)),
-        }
-    }
+    let mut csv_file = match csv.as_ref().map(Target::stage_file).transpose() {
+        Ok(f) => f,
+        Err(e) => return report.fail(&e),
+    };
     let result = run_simulation(
         prepared,
         &gains,
         request.every,
-        csv_file.as_mut().map(|(w, _)| w as &mut dyn Write),
+        csv_file.as_mut().map(|f| f.writer() as &mut dyn Write),
         request.plot.is_some(),
         request.quiet,
     );
     let (comparison, svg) = match result {
         Ok(r) => r,
         Err(error) => {
-            if let Some((_, tmp)) = csv_file {
-                let _ = std::fs::remove_file(tmp);
+            if let Some(failure) = csv_file.as_mut().and_then(|f| f.writer().failure()) {
+                return report.fail(&failure);
             }
             report.print([&error]);
             return EXIT_SIMULATION;
         }
     };
-    if let (Some((mut writer, tmp)), Some(path)) = (csv_file, request.csv) {
-        let finished = writer.flush().and_then(|()| std::fs::rename(&tmp, path));
-        if let Err(e) = finished {
-            let _ = std::fs::remove_file(&tmp);
-            return report.fail(&CliError::write(std::path::Path::new(path), &e));
-        }
-    }
-    if let (Some(svg), Some(path)) = (svg, request.plot) {
-        if let Err(e) = write_atomic(std::path::Path::new(path), svg.as_bytes()) {
+    if let Some(file) = csv_file {
+        if let Err(e) = file.commit() {
             return report.fail(&e);
         }
     }
-    match request.format {
-        Format::Text => print!("{}", comparison.to_table()),
-        Format::Json => println!(
-            "{}",
-            pretty(&serde_json::to_value(&comparison).unwrap_or_default())
-        ),
+    if let (Some(svg), Some(target)) = (svg, &plot) {
+        let written = target
+            .stage_file()
+            .and_then(|staging| staging.write_all_and_commit(svg.as_bytes()));
+        if let Err(e) = written {
+            return report.fail(&e);
+        }
     }
-    0
+    let text = match request.format {
+        Format::Text => comparison.to_table(),
+        Format::Json => pretty(&serde_json::to_value(&comparison).unwrap_or_default()) + "\n",
+    };
+    // Fixed gains that violate the LMIs were simulated (the diagnostic is
+    // printed): the verdict is still "violated", as for `run`.
+    let code = if all_certified(&solutions) {
+        0
+    } else {
+        EXIT_LMI
+    };
+    stdout::finish(&text, code, report.options)
 }
