@@ -19,6 +19,7 @@ mod tests;
 pub use error::CheckError;
 pub use scenario::DEFAULT_MARGIN;
 
+use crate::diag::Located;
 use crate::source::{
     folder_of, resolve_import, stdlib_module, stdlib_modules, LoadFailure, Origin, SourceLoader,
     SourceMap,
@@ -50,10 +51,11 @@ impl FrontendError {
             FrontendError::Check(e) => e.span(),
         }
     }
+}
 
-    /// True for warnings.
-    pub fn is_warning(&self) -> bool {
-        matches!(self, FrontendError::Check(e) if e.is_warning())
+impl Located for FrontendError {
+    fn location(&self) -> Option<Span> {
+        Some(self.span())
     }
 }
 

@@ -23,6 +23,13 @@
 //! [`stack`] grows the stack on demand for the recursive walks; [`number`]
 //! formats numbers for every text output.
 //!
+//! Every stage's error is a miette `Diagnostic` with a code
+//! (`sync::stage::name`) and implements [`diag::Located`] (its main span, or
+//! none); a later stage nests an earlier stage's error with its type and
+//! code intact (for example [`models::ModelError::Polytope`] holds the
+//! [`polytope::PolytopeError`]), and [`diag::render_all`] renders any set of
+//! them.
+//!
 //! The library does no I/O: files reach it through [`source::SourceLoader`],
 //! and only the binary's CLI module touches the file system, the terminal and
 //! the clock.

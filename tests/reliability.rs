@@ -6,11 +6,10 @@
 
 use std::process::Command;
 use syncc::check::{check_text, FrontendError};
-use syncc::diag::{render, RenderOptions};
+use syncc::diag::{render_all, RenderOptions};
 use syncc::pipeline;
 use syncc::polytope::PolytopeOptions;
 use syncc::source::{MemoryFiles, SourceMap};
-use syncc::span::{SourceId, Span};
 
 const PAPER: &str = include_str!("../examples/paper.sync");
 
@@ -31,11 +30,7 @@ const OPTIONS: RenderOptions = RenderOptions {
 };
 
 fn render_frontend(problems: &[FrontendError], sources: &SourceMap) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn miette::Diagnostic, p.span()))
-        .collect();
-    render(&items, sources, "case.sync", OPTIONS)
+    render_all(problems, sources, "case.sync", OPTIONS)
 }
 
 /// Checks `source` (with `files` importable) and renders its diagnostics,
@@ -95,21 +90,10 @@ fn model_stage(source: &str) -> Option<String> {
     let scenario = checked.scenario.expect("a scenario");
     match pipeline::prepare(scenario, &PolytopeOptions::default()) {
         Ok(_) => None,
-        Err(problems) => {
-            let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
-                .iter()
-                .map(|p| {
-                    (
-                        p as &dyn miette::Diagnostic,
-                        p.span().unwrap_or(Span::file_start(SourceId(0))),
-                    )
-                })
-                .collect();
-            Some(format!(
-                "{source}\n-----\n{}",
-                render(&items, &sources, "case.sync", OPTIONS)
-            ))
-        }
+        Err(problems) => Some(format!(
+            "{source}\n-----\n{}",
+            render_all(&problems, &sources, "case.sync", OPTIONS)
+        )),
     }
 }
 

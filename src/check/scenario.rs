@@ -5,6 +5,7 @@
 use super::error::{one_of, suggest, CheckError};
 use super::expr::{Checker, Scope, Typed};
 use super::limits::{check_magnitude, check_name, check_steps, Bound};
+use crate::diag::Located;
 use crate::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
 use crate::span::Span;
 use crate::syntax::ast::{
@@ -1266,13 +1267,18 @@ fn check_graph(
                     .filter(|&v| component[v] == c)
                     .map(|v| names[v])
                     .collect();
-                format!("{{{}}}", members.join(", "))
+                format!("{{{}}}", crate::diag::bounded_list(members))
             })
             .collect();
+        let components = if groups.len() <= crate::diag::MAX_LISTED {
+            groups.join(" and ")
+        } else {
+            crate::diag::bounded_list(groups)
+        };
         errors.push(CheckError::Disconnected {
             span: graph_span,
             count,
-            components: groups.join(" and "),
+            components,
         });
         return None;
     }
