@@ -68,9 +68,11 @@ scenario pendulums {
 
 #[test]
 fn simulation_failure_is_printed_like_every_diagnostic() {
+    // RK4 with a 0.5 s step is unstable for these gains: a real divergence
+    // (an `x0` of 1e7 rad is refused by the check, `sync::check::implausible`).
     let source = PENDULUMS.replace(
-        "robot a: Pendulum { m = 1 kg  l = 0.5 m }",
-        "robot a: Pendulum { m = 1 kg  l = 0.5 m  x0 = [1e7 rad] }",
+        "simulate { duration = 1 s  step = 1 ms }",
+        "simulate { duration = 10 s  step = 0.5 s }",
     );
     insta::assert_snapshot!(run_case("diverged", "simulate", &["--quiet"], &source));
 }

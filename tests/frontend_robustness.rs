@@ -1737,7 +1737,9 @@ fn binary_reports_unreadable_files_with_exit_code_1() {
         // `syncc check /dev/zero` used to allocate until memory ran out).
         ("/dev/zero", "not a regular file"),
     ] {
-        let out = syncc(&["check", path], &[]);
+        // Wide enough that the reason is not wrapped, whatever the length
+        // of the checkout's path.
+        let out = syncc(&["check", path], &[("COLUMNS", "1000")]);
         let stderr = text_of(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{path}: {stderr}");
         assert!(stderr.contains("sync::cli::unreadable"), "{stderr}");
