@@ -100,6 +100,47 @@ pub enum ModelError {
         #[source]
         error: SymbolicError,
     },
+    /// The reference or one of its derivatives is NaN, infinite, or beyond
+    /// the range a simulation can follow.
+    #[error("the reference is out of range at t = {time} s: expected {expected} for joint {joint}, found {found}")]
+    #[diagnostic(
+        code(sync::model::reference_out_of_range),
+        help("the simulation needs the reference's value, velocity and acceleration at every time; avoid poles (`tan`, division by zero) and infinite slopes (`sqrt` at 0) on the simulated interval (see docs/language.md, \"Derivatives\")")
+    )]
+    ReferenceOutOfRange {
+        /// The reference's value.
+        #[label("the {quantity} of joint {joint} is {found} at t = {time} s")]
+        span: Span,
+        /// Time (s), formatted.
+        time: String,
+        /// Joint, 1-based.
+        joint: usize,
+        /// `angle`, `velocity` or `acceleration`.
+        quantity: &'static str,
+        /// The range, in words.
+        expected: String,
+        /// The value with its unit, formatted.
+        found: String,
+    },
+    /// A robot's disturbance torque is NaN or infinite.
+    #[error("the disturbance of robot `{robot}` is not finite at t = {time} s: expected a finite torque on joint {joint}, found {value}")]
+    #[diagnostic(
+        code(sync::model::disturbance_not_finite),
+        help("give a disturbance with a finite value on the simulated interval; avoid poles such as a division by zero")
+    )]
+    DisturbanceNotFinite {
+        /// The disturbance's value.
+        #[label("joint {joint}'s torque is {value} at t = {time} s")]
+        span: Span,
+        /// The robot's name.
+        robot: String,
+        /// Time (s), formatted.
+        time: String,
+        /// Joint, 1-based.
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
     /// `noise(...)` reached a model (the checker forbids this).
     #[error("internal error: noise in a model expression")]
     #[diagnostic(
@@ -115,7 +156,9 @@ impl Located for ModelError {
             ModelError::SkewSymmetry { span, .. }
             | ModelError::NotPositiveDefinite { span, .. }
             | ModelError::PositiveDefiniteUnproved { span, .. }
-            | ModelError::Polytope { span, .. } => Some(*span),
+            | ModelError::Polytope { span, .. }
+            | ModelError::ReferenceOutOfRange { span, .. }
+            | ModelError::DisturbanceNotFinite { span, .. } => Some(*span),
             ModelError::Symbolic { span, .. } => *span,
             ModelError::NoiseInModel => None,
         }
