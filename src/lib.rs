@@ -18,20 +18,20 @@
 //! [`ir`] is the checked intermediate representation every stage after the
 //! check consumes; [`units`] owns physical dimensions and the unit table.
 //! [`pipeline`] joins the stages after the check for the CLI's subcommands;
-//! [`diag`] renders every stage's diagnostics; [`lapack_provider`] supplies
-//! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust.
+//! [`diag`] renders every stage's diagnostics; [`blas_backend`] selects the
+//! BLAS/LAPACK Clarabel's SDP solver calls (by default the pure-Rust
+//! `syncc-lapack` crate).
 //!
 //! The library does no I/O: files reach it through [`source::SourceLoader`],
 //! and only the binary's CLI module touches the file system, the terminal and
 //! the clock.
-#![deny(unsafe_code)]
+#![forbid(unsafe_code)]
 
+pub mod blas_backend;
 pub mod check;
 pub mod diag;
 pub mod format;
 pub mod ir;
-#[allow(unsafe_code)]
-pub mod lapack_provider;
 pub mod lmi;
 pub mod models;
 pub mod pipeline;

@@ -40,8 +40,8 @@ pub use solution::{
 };
 pub use standard::{standard_form, BlockKind, StandardForm, StdBlock};
 
-/// Make sure the pure-Rust BLAS/LAPACK provider is linked before Clarabel's
-/// SDP code (cones larger than 3) runs.
+/// Make sure the selected BLAS/LAPACK ([`crate::blas_backend`]) is linked
+/// before Clarabel's SDP code (cones larger than 3) runs.
 pub(crate) fn link_lapack() {
-    crate::lapack_provider::ensure_linked();
+    crate::blas_backend::ensure_linked();
 }

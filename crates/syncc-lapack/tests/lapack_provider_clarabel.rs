@@ -1,5 +1,5 @@
 //! Clarabel SDP problems solved through the pure-Rust BLAS/LAPACK provider
-//! (`syncc::lapack_provider`). This test binary links clarabel and the
+//! (`syncc_lapack`). This test binary links clarabel and the
 //! provider exactly as the `syncc` binary does, so it also checks that the
 //! symbols are found by the linker.
 #![allow(non_snake_case)]
@@ -63,7 +63,7 @@ fn solve(
     cones: &[SupportedConeT<f64>],
     settings: DefaultSettings<f64>,
 ) -> DefaultSolver<f64> {
-    syncc::lapack_provider::ensure_linked();
+    syncc_lapack::ensure_linked();
     let mut solver = DefaultSolver::new(P, q, A, b, cones, settings).expect("valid problem");
     solver.solve();
     solver
@@ -290,7 +290,7 @@ fn lmi_max_eigenvalue_12x12() {
 /// Single precision: `DefaultSolver<f32>` goes through the `s*` symbols.
 #[test]
 fn lmi_trace_5x5_single_precision() {
-    syncc::lapack_provider::ensure_linked();
+    syncc_lapack::ensure_linked();
     let n = 5;
     let nv = n * (n + 1) / 2;
     let mut colptr = vec![0];

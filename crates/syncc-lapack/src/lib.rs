@@ -1,6 +1,6 @@
 //! Pure-Rust BLAS/LAPACK provider for Clarabel's SDP path.
 //!
-//! This module owns the Fortran-ABI symbols (`dgemm_`, `dsyrk_`, `dsyr2k_`,
+//! This crate owns the Fortran-ABI symbols (`dgemm_`, `dsyrk_`, `dsyr2k_`,
 //! `dpotrf_`, `dpotrs_`, `dsyevr_`, `dgesdd_`, `dgesvd_`, plus `dgemv_`,
 //! `dsymv_`, `dgesv_` and the single-precision `s*` versions) that Clarabel
 //! 0.11 calls when it is built with the `sdp` + empty `blas-src`/`lapack-src`
@@ -12,17 +12,22 @@
 //!   option characters, workspace queries). They validate every argument and
 //!   return a [`ProviderError`] whose [`ProviderError::info`] is LAPACK's
 //!   `INFO` code.
-//! - `ffi` (private, compiled out by the `system-blas` feature): the thin
-//!   `#[no_mangle] extern "C"` layer that turns raw pointers into slices of
-//!   exactly the length the arguments imply and calls the safe routines inside
-//!   `catch_unwind`, so no panic ever crosses the FFI boundary.
+//! - `ffi` (private): the thin `#[no_mangle] extern "C"` layer that turns raw
+//!   pointers into slices of exactly the length the arguments imply and calls
+//!   the safe routines inside `catch_unwind`, so no panic ever crosses the FFI
+//!   boundary.
+//!
+//! The `system-blas` feature exists to cross-check this crate's tests against
+//! a real LAPACK: it compiles the `ffi` layer out and links the system
+//! `libopenblas` instead, so the FFI tests call OpenBLAS.
+//!
+//! Every program that links this crate and references it exports these
+//! symbols, so it must not be linked beside a system BLAS/LAPACK. The
+//! `syncc` library depends on it only through its default `bundled-lapack`
+//! feature (see `docs/lapack_provider.md` in the repository).
 //!
 //! The symbols live in this crate's rlib; a binary that uses Clarabel must
-//! make the linker load them, which [`ensure_linked`] does (the `lmi` module
-//! calls it before building a solver).
-//!
-//! With the `system-blas` cargo feature the `ffi` layer is compiled out and
-//! the crate links `libopenblas` instead (the user must have it installed).
+//! make the linker load them, which [`ensure_linked`] does.
 
 pub mod blas;
 pub mod jacobi;
@@ -92,14 +97,10 @@ pub const PANIC_INFO: i32 = -1000;
 
 /// Errors of the provider's routines; [`ProviderError::info`] maps each one to
 /// the `INFO` value LAPACK would report.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error, miette::Diagnostic)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum ProviderError {
     /// An argument is illegal (LAPACK's xerbla convention: `INFO = -position`).
     #[error("illegal argument to {routine}: expected a valid value for argument {position}, found an illegal one")]
-    #[diagnostic(
-        code(sync::lapack_provider::invalid_argument),
-        help("check argument {position} against the routine's LAPACK documentation")
-    )]
     InvalidArgument {
         /// Routine name, e.g. `"dgemm"`.
         routine: &'static str,
@@ -108,10 +109,6 @@ pub enum ProviderError {
     },
     /// A slice given to the safe API is shorter than its dimensions imply.
     #[error("buffer too short for {routine} argument {position}: expected at least {expected} elements, found {found}")]
-    #[diagnostic(
-        code(sync::lapack_provider::buffer_too_short),
-        help("allocate the array with at least (columns - 1) * leading dimension + rows elements")
-    )]
     BufferTooShort {
         /// Routine name.
         routine: &'static str,
@@ -124,10 +121,6 @@ pub enum ProviderError {
     },
     /// Cholesky: the leading minor of order `minor` is not positive definite.
     #[error("{routine}: expected a positive definite matrix, found a leading minor of order {minor} that is not")]
-    #[diagnostic(
-        code(sync::lapack_provider::not_positive_definite),
-        help("pass a symmetric positive definite matrix")
-    )]
     NotPositiveDefinite {
         /// Routine name.
         routine: &'static str,
@@ -136,10 +129,6 @@ pub enum ProviderError {
     },
     /// LU: `U(pivot, pivot)` is exactly zero, the matrix is singular.
     #[error("{routine}: expected a nonsingular matrix, found a zero pivot at {pivot}")]
-    #[diagnostic(
-        code(sync::lapack_provider::singular),
-        help("pass a nonsingular matrix")
-    )]
     Singular {
         /// Routine name.
         routine: &'static str,
@@ -148,10 +137,6 @@ pub enum ProviderError {
     },
     /// The iterative algorithm did not converge, or the input holds NaN/Inf.
     #[error("{routine}: expected convergence, found failure code {info}")]
-    #[diagnostic(
-        code(sync::lapack_provider::no_convergence),
-        help("check the input for NaN or infinite entries")
-    )]
     NoConvergence {
         /// Routine name.
         routine: &'static str,
@@ -160,10 +145,6 @@ pub enum ProviderError {
     },
     /// The routine panicked (a provider bug); reported as [`PANIC_INFO`].
     #[error("{routine}: expected normal completion, found an internal panic")]
-    #[diagnostic(
-        code(sync::lapack_provider::panicked),
-        help("report this as a bug in the lapack provider")
-    )]
     Panicked {
         /// Routine name.
         routine: &'static str,

@@ -103,12 +103,6 @@ pub(super) unsafe fn lapack_call(info: *mut i32, body: impl FnOnce() -> Res) {
     }
 }
 
-/// Reads a closure's result as the body of a LAPACK call (helper that
-/// keeps the unsafe blocks of the symbols separate from the call itself).
-fn body(f: impl FnOnce() -> Res) -> impl FnOnce() -> Res {
-    f
-}
-
 /// Runs a BLAS body (no INFO to report) and never unwinds.
 pub(super) fn blas_call(body: impl FnOnce() -> Res) {
     let _ = catch_unwind(AssertUnwindSafe(body));
@@ -322,7 +316,7 @@ macro_rules! provider_symbols {
             info: *mut i32,
         ) {
             const R: &str = "potrf";
-            let f = body(|| {
+            let f = || {
                 // SAFETY: scalars valid by contract; A sized by `potrf_check`.
                 unsafe {
                     let ul = chr(uplo, R, 1)?;
@@ -331,7 +325,7 @@ macro_rules! provider_symbols {
                     let a = view_mut(a, len, R, 3)?;
                     lapack::potrf(ul, n, a, lda)
                 }
-            });
+            };
             // SAFETY: `info` is null or valid for writes by the LAPACK contract.
             unsafe { lapack_call(info, f) }
         }
@@ -353,7 +347,7 @@ macro_rules! provider_symbols {
             info: *mut i32,
         ) {
             const R: &str = "potrs";
-            let f = body(|| {
+            let f = || {
                 // SAFETY: scalars valid by contract; views sized by `potrs_check`.
                 unsafe {
                     let ul = chr(uplo, R, 1)?;
@@ -364,7 +358,7 @@ macro_rules! provider_symbols {
                     let b = view_mut(b, lb, R, 6)?;
                     lapack::potrs(ul, n, nrhs, a, lda, b, ldb)
                 }
-            });
+            };
             // SAFETY: `info` is null or valid for writes by the LAPACK contract.
             unsafe { lapack_call(info, f) }
         }
@@ -386,7 +380,7 @@ macro_rules! provider_symbols {
             info: *mut i32,
         ) {
             const R: &str = "gesv";
-            let f = body(|| {
+            let f = || {
                 // SAFETY: scalars valid by contract; views sized by `gesv_check`.
                 unsafe {
                     let (n, nrhs) = (get(n, R, 1)?, get(nrhs, R, 2)?);
@@ -397,7 +391,7 @@ macro_rules! provider_symbols {
                     let b = view_mut(b, lb, R, 6)?;
                     lapack::gesv(n, nrhs, a, lda, ipiv, b, ldb)
                 }
-            });
+            };
             // SAFETY: `info` is null or valid for writes by the LAPACK contract.
             unsafe { lapack_call(info, f) }
         }
@@ -436,7 +430,7 @@ macro_rules! provider_symbols {
         ) {
             const R: &str = "syevr";
             let _ = abstol; // full precision always; never read
-            let f = body(|| {
+            let f = || {
                 // SAFETY: scalars valid by contract (vl/vu, il/iu read
                 // only for the range that uses them); array views sized
                 // from validated arguments, Z and ISUPPZ only after the
@@ -481,7 +475,7 @@ macro_rules! provider_symbols {
                     let m = view_mut(m, 1, R, 12)?;
                     lapack::syevr_store(&plan, &pairs, &mut m[0], w, z, isuppz)
                 }
-            });
+            };
             // SAFETY: `info` is null or valid for writes by the LAPACK contract.
             unsafe { lapack_call(info, f) }
         }
@@ -511,7 +505,7 @@ macro_rules! provider_symbols {
         ) {
             const R: &str = "gesdd";
             let _ = iwork; // workspace; never touched
-            let f = body(|| {
+            let f = || {
                 // SAFETY: scalars valid by contract; views sized by
                 // `gesdd_check` (U/VT empty when not referenced).
                 unsafe {
@@ -532,7 +526,7 @@ macro_rules! provider_symbols {
                     let vt = view_mut(vt, plan.vt_len, R, 9)?;
                     lapack::gesdd(jz, m, n, a, lda, s, u, ldu, vt, ldvt, work, lwork, &mut [])
                 }
-            });
+            };
             // SAFETY: `info` is null or valid for writes by the LAPACK contract.
             unsafe { lapack_call(info, f) }
         }
@@ -561,7 +555,7 @@ macro_rules! provider_symbols {
             info: *mut i32,
         ) {
             const R: &str = "gesvd";
-            let f = body(|| {
+            let f = || {
                 // SAFETY: scalars valid by contract; views sized by
                 // `gesvd_check` (U/VT empty when not referenced).
                 unsafe {
@@ -582,7 +576,7 @@ macro_rules! provider_symbols {
                     let vt = view_mut(vt, plan.vt_len, R, 10)?;
                     lapack::gesvd(ju, jv, m, n, a, lda, s, u, ldu, vt, ldvt, work, lwork)
                 }
-            });
+            };
             // SAFETY: `info` is null or valid for writes by the LAPACK contract.
             unsafe { lapack_call(info, f) }
         }

@@ -9,7 +9,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use syncc::lapack_provider::lapack;
+use syncc_lapack::lapack;
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
@@ -42,7 +42,7 @@ fn max_eig_problem(n: usize) -> (CscMatrix<f64>, Vec<f64>, CscMatrix<f64>, Vec<f
 }
 
 fn bench_sdp(c: &mut Criterion) {
-    syncc::lapack_provider::ensure_linked();
+    syncc_lapack::ensure_linked();
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .build()
