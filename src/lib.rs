@@ -16,7 +16,8 @@
 //! | simulate | [`simulate`] | [`simulate::Network`] | [`simulate::Comparison`]: both closed loops' metrics |
 //!
 //! [`ir`] is the checked intermediate representation every stage after the
-//! check consumes; [`units`] owns physical dimensions and the unit table.
+//! check consumes; [`units`] owns physical dimensions and the unit table;
+//! [`linalg`] owns symmetric eigenvalues and their tolerance policy.
 //! [`pipeline`] joins the stages after the check for the CLI's subcommands;
 //! [`diag`] renders every stage's diagnostics; [`blas_backend`] selects the
 //! BLAS/LAPACK Clarabel's SDP solver calls (by default the pure-Rust
@@ -32,6 +33,7 @@ pub mod check;
 pub mod diag;
 pub mod format;
 pub mod ir;
+pub mod linalg;
 pub mod lmi;
 pub mod models;
 pub mod pipeline;

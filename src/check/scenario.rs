@@ -832,15 +832,20 @@ fn check_controller(
     })
 }
 
-/// Why `m` is not symmetric positive definite, or `None` if it is.
+/// Why `m` is not symmetric positive definite by [`crate::linalg`]'s
+/// tolerance policy, or `None` if it is.
 fn not_spd(m: &DMatrix<f64>) -> Option<String> {
-    let asym = (m - m.transpose()).abs().max();
-    if asym > 1e-12 * m.abs().max().max(1.0) {
+    if !crate::linalg::is_symmetric(m) {
         return Some("a matrix that is not symmetric".to_owned());
     }
-    let eig = m.clone().symmetric_eigen();
-    let min = eig.eigenvalues.min();
-    (min <= 0.0).then(|| format!("smallest eigenvalue {min:.6}"))
+    match crate::linalg::symmetric_eigenvalues(m) {
+        Ok(e) if e.is_positive_definite() => None,
+        Ok(e) => Some(format!(
+            "smallest eigenvalue {:.6}",
+            e.min().unwrap_or(f64::NAN)
+        )),
+        Err(_) => Some("a matrix with an entry that is not finite".to_owned()),
+    }
 }
 
 /// "did you mean" for a close word, else an example of a valid setting.

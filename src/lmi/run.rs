@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::error::LmiError;
@@ -24,24 +24,19 @@ pub struct SolveOptions {
     pub verbose: bool,
 }
 
-/// Eigenvalues of a symmetric matrix, ascending.
+/// Eigenvalues of the symmetric part of `m`, ascending
+/// ([`crate::linalg::symmetric_eigenvalues`]).
 pub(crate) fn eigenvalues(
     robot: &str,
     label: &str,
     m: &DMatrix<f64>,
 ) -> Result<Vec<f64>, LmiError> {
-    let fail = || LmiError::Eigen {
-        robot: robot.to_string(),
-        label: label.to_string(),
-    };
-    if m.iter().any(|v| !v.is_finite()) {
-        return Err(fail());
-    }
-    let sym = (m + m.transpose()) * 0.5;
-    let eig = SymmetricEigen::try_new(sym, f64::EPSILON, 10_000).ok_or_else(fail)?;
-    let mut v: Vec<f64> = eig.eigenvalues.iter().copied().collect();
-    v.sort_by(|a, b| a.total_cmp(b));
-    Ok(v)
+    crate::linalg::symmetric_eigenvalues(m)
+        .map(crate::linalg::SymmetricEigenvalues::into_values)
+        .map_err(|_| LmiError::Eigen {
+            robot: robot.to_string(),
+            label: label.to_string(),
+        })
 }
 
 /// Certificate of every Theorem-2 instance of a stage at `x` (slack dropped;

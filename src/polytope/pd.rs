@@ -5,7 +5,7 @@
 //! produce a concrete counterexample (parameter values and angles) when it
 //! fails.
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -57,7 +57,8 @@ pub enum PdCheck {
     NotPositiveDefinite {
         /// Where `D` is not positive definite.
         point: RealPoint,
-        /// The smallest eigenvalue of `D` there (<= 0).
+        /// The smallest eigenvalue of `D` there (at most its rounding level,
+        /// see [`crate::linalg`]).
         min_eigenvalue: f64,
     },
     /// A vertex matrix is not positive definite, but no sampled real point
@@ -74,15 +75,17 @@ pub enum PdCheck {
     },
 }
 
-/// Smallest eigenvalue of the symmetric part of `m` (`None` if the
-/// eigen-solver does not converge or the matrix is not finite).
-pub fn min_eigenvalue(m: &DMatrix<f64>) -> Option<f64> {
-    if m.iter().any(|x| !x.is_finite()) {
-        return None;
+/// Smallest eigenvalue of the symmetric part of `m` and whether `m` is
+/// positive definite by [`crate::linalg`]'s tolerance policy (`-inf` and
+/// `false` when the eigenvalues cannot be computed).
+fn lowest_eigenvalue(m: &DMatrix<f64>) -> (f64, bool) {
+    match crate::linalg::symmetric_eigenvalues(m) {
+        Ok(e) => (
+            e.min().unwrap_or(f64::NEG_INFINITY),
+            e.is_positive_definite(),
+        ),
+        Err(_) => (f64::NEG_INFINITY, false),
     }
-    let s = (m + m.transpose()) * 0.5;
-    let e = SymmetricEigen::try_new(s, 1e-15, 10_000)?;
-    e.eigenvalues.iter().copied().reduce(f64::min)
 }
 
 /// Is the inertia `d` positive definite for every parameter in `ubox` and
@@ -133,8 +136,8 @@ pub fn check_positive_definite(
         }
         tape.eval(&x, &mut scratch, &mut out)?;
         let m = DMatrix::from_row_slice(n, n, &out);
-        let lam = min_eigenvalue(&m).unwrap_or(f64::NEG_INFINITY);
-        if lam.is_nan() || lam <= 0.0 {
+        let (lam, positive_definite) = lowest_eigenvalue(&m);
+        if !positive_definite {
             return Ok(PdCheck::NotPositiveDefinite {
                 point: RealPoint {
                     params: x[..np].to_vec(),
@@ -146,8 +149,8 @@ pub fn check_positive_definite(
     }
     let mut min_v = f64::INFINITY;
     for (k, v) in poly.vertices.iter().enumerate() {
-        let lam = min_eigenvalue(&v.matrix).unwrap_or(f64::NEG_INFINITY);
-        if lam.is_nan() || lam <= 0.0 {
+        let (lam, positive_definite) = lowest_eigenvalue(&v.matrix);
+        if !positive_definite {
             return Ok(PdCheck::Inconclusive {
                 vertex: k,
                 atom_values: poly
