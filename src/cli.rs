@@ -1,34 +1,58 @@
 //! Argument parsing, file and terminal I/O, progress, and exit codes for
 //! every subcommand. Everything else is in the library.
+//!
+//! Nothing here prints with `print!`/`eprint!` (they panic when a stream
+//! fails): all output goes through [`stdout`]; files through [`target`] and
+//! [`rewrite`].
+#![deny(clippy::print_stdout, clippy::print_stderr)]
 
+mod error;
+mod figure;
 mod output;
+mod panic;
+mod rewrite;
 mod run;
+mod stdout;
+mod target;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::IsTerminal;
 use std::process::ExitCode;
+use stdout::eprint;
 use syncc::check::{self, Checked, FrontendError};
-use syncc::diag::{self, RenderOptions};
+use syncc::diag::RenderOptions;
 use syncc::lmi;
-use syncc::models::ModelError;
 use syncc::pipeline::{self, Prepared};
 use syncc::polytope::PolytopeOptions;
 use syncc::source::{SourceLoader, SourceMap};
-use syncc::span::{SourceId, Span};
 
-/// Exit code: the input has errors (diagnostics printed).
+pub use error::{CliError, Report};
+
+/// Exit code: the input has errors (diagnostics printed), or an output
+/// cannot be written.
 pub const EXIT_INPUT: u8 = 1;
 /// Exit code: the LMIs are infeasible, or given gains violate them.
 pub const EXIT_LMI: u8 = 2;
 /// Exit code: the simulation failed.
 pub const EXIT_SIMULATION: u8 = 3;
+/// Exit code: the command line is wrong (`EX_USAGE` of sysexits.h).
+pub const EXIT_USAGE: u8 = 64;
+/// Exit code: a panic, always a bug in syncc.
+pub const EXIT_INTERNAL: u8 = 101;
+/// Exit code: standard output was closed before syncc finished writing
+/// (128 + `SIGPIPE`, as a shell reports a program killed by it).
+pub const EXIT_PIPE: u8 = 141;
+
+/// The stack of the thread that runs a subcommand. The front end grows its
+/// own; the later stages recurse only as deep as the parser's nesting limit.
+const WORKER_STACK: usize = 64 * 1024 * 1024;
 
 #[derive(Parser)]
 #[command(
     name = "syncc",
     version,
     about = "Robust synchronising H-infinity controllers for networks of manipulators",
-    after_help = "Exit codes: 0 success, 1 input error, 2 LMIs infeasible or violated, 3 simulation failed."
+    after_help = "Exit codes: 0 success, 1 input or output error, 2 LMIs infeasible or violated, 3 simulation failed, 64 usage error, 101 a bug in syncc, 141 standard output closed."
 )]
 struct Cli {
     /// When to colour diagnostics.
@@ -122,8 +146,8 @@ enum Command {
         /// Write the synchronisation-error figure (SVG) to this file.
         #[arg(long)]
         plot: Option<String>,
-        /// Keep every K-th sample in the CSV and the figure.
-        #[arg(long, default_value_t = 10)]
+        /// Keep every K-th sample in the CSV and the figure (K >= 1).
+        #[arg(long, default_value_t = 10, value_parser = parse_every)]
         every: usize,
         /// No progress bar.
         #[arg(long)]
@@ -142,7 +166,8 @@ enum Command {
     },
     /// Format files canonically, in place (comments are kept).
     Fmt {
-        /// The `.sync` files to format.
+        /// The `.sync` files to format; a directory stands for every `.sync`
+        /// file under it.
         #[arg(required = true)]
         files: Vec<String>,
         /// Change nothing: print the files that would change, exit 1 if any.
@@ -182,35 +207,130 @@ pub fn io_reason(e: &std::io::Error) -> String {
         std::io::ErrorKind::NotFound => "no such file".to_owned(),
         std::io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
         std::io::ErrorKind::InvalidData => "the file is not valid UTF-8".to_owned(),
-        _ => e.to_string().to_lowercase(),
+        // The system's message ("No space left on device (os error 28)")
+        // without the number, lowercase; a message syncc wrote as it is.
+        _ if e.raw_os_error().is_some() => {
+            let text = e.to_string();
+            let text = text.split(" (os error").next().unwrap_or_default();
+            let mut chars = text.chars();
+            chars
+                .next()
+                .map(|first| first.to_lowercase().chain(chars).collect())
+                .unwrap_or_default()
+        }
+        _ => e.to_string(),
+    }
+}
+
+/// `--every K`: a whole number of at least 1.
+fn parse_every(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("expected a whole number of at least 1, found 0".to_owned()),
+        Ok(k) => Ok(k),
+        Err(_) => Err(format!(
+            "expected a whole number of at least 1, found `{text}`"
+        )),
+    }
+}
+
+/// Whether the environment allows colour: `NO_COLOR` unset (or empty) and
+/// `TERM` not `dumb`.
+fn environment_allows_colour() -> bool {
+    !std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
+        && !matches!(std::env::var_os("TERM"), Some(t) if t == "dumb")
+}
+
+/// Whether to colour a stream that `is_terminal` or not, by `--color`.
+fn colour(choice: Color, is_terminal: bool) -> bool {
+    match choice {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => is_terminal && environment_allows_colour(),
+    }
+}
+
+/// `--color` as written on a command line that clap refused.
+fn colour_flag() -> Color {
+    let args: Vec<String> = std::env::args().collect();
+    let value = args.iter().enumerate().find_map(|(i, a)| {
+        a.strip_prefix("--color=")
+            .map(str::to_owned)
+            .or_else(|| (a == "--color").then(|| args.get(i + 1).cloned().unwrap_or_default()))
+    });
+    match value.as_deref() {
+        Some("always") => Color::Always,
+        Some("never") => Color::Never,
+        _ => Color::Auto,
+    }
+}
+
+/// Prints clap's message: help and version on stdout (exit 0), a usage
+/// error on stderr (exit [`EXIT_USAGE`]).
+fn usage(error: &clap::Error) -> u8 {
+    let on_stderr = error.use_stderr();
+    let is_terminal = if on_stderr {
+        std::io::stderr().is_terminal()
+    } else {
+        std::io::stdout().is_terminal()
+    };
+    let rendered = error.render();
+    let text = if colour(colour_flag(), is_terminal) {
+        rendered.ansi().to_string()
+    } else {
+        rendered.to_string()
+    };
+    if on_stderr {
+        eprint(&text);
+        EXIT_USAGE
+    } else {
+        stdout::finish(&text, 0, RenderOptions::default())
     }
 }
 
 /// The entry point.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let color = match cli.color {
-        Color::Always => true,
-        Color::Never => false,
-        Color::Auto => {
-            std::io::stderr().is_terminal()
-                && !std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
-        }
+    panic::install();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return ExitCode::from(usage(&e)),
     };
+    let color = colour(cli.color, std::io::stderr().is_terminal());
     let width = std::env::var("COLUMNS")
         .ok()
         .and_then(|c| c.parse().ok())
         .unwrap_or(100);
     let options = RenderOptions { width, color };
-    // The front end recurses over expressions (bounded by the parser's
-    // nesting limits); a generous stack keeps that far from any overflow.
+    ExitCode::from(guarded(move || dispatch(cli.command, options), options))
+}
+
+/// Runs `job` on a thread with [`WORKER_STACK`] — or on this thread where
+/// none can be had (a tight address-space limit) — and turns a panic into
+/// `sync::cli::internal`, exit [`EXIT_INTERNAL`].
+fn guarded<F: FnOnce() -> u8 + Send + 'static>(job: F, options: RenderOptions) -> u8 {
+    let slot = std::sync::Arc::new(std::sync::Mutex::new(Some(job)));
+    let for_worker = std::sync::Arc::clone(&slot);
     let worker = std::thread::Builder::new()
-        .stack_size(64 * 1024 * 1024)
-        .spawn(move || dispatch(cli.command, options));
-    match worker.map(|w| w.join()) {
-        Ok(Ok(code)) => ExitCode::from(code),
-        _ => ExitCode::from(101),
+        .name("syncc".to_owned())
+        .stack_size(WORKER_STACK)
+        .spawn(move || take(&for_worker).map(|job| job()));
+    match worker {
+        Ok(handle) => match handle.join() {
+            Ok(Some(code)) => code,
+            Ok(None) | Err(_) => panic::report(options),
+        },
+        Err(_) => match take(&slot) {
+            Some(job) => std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
+                .unwrap_or_else(|_| panic::report(options)),
+            None => panic::report(options),
+        },
     }
+}
+
+/// Takes the job out of its slot (once).
+fn take<F>(slot: &std::sync::Mutex<Option<F>>) -> Option<F> {
+    slot.lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+        .take()
 }
 
 fn dispatch(command: Command, options: RenderOptions) -> u8 {
@@ -233,8 +353,8 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
                 vertex_limit,
                 ..PolytopeOptions::default()
             };
-            with_prepared(&file, options, &polytope, |prepared, _| {
-                output::vertices(prepared, robot.as_deref(), format)
+            with_prepared(&file, options, &polytope, |prepared, report| {
+                output::vertices(prepared, robot.as_deref(), format, report)
             })
         }
         Command::Lmi {
@@ -246,16 +366,24 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, _| output::lmi(prepared, robot.as_deref(), format, output.as_deref()),
+            |prepared, report| {
+                let request = output::LmiRequest {
+                    robot: robot.as_deref(),
+                    format,
+                    output: output.as_deref(),
+                    inputs: &inputs(report.sources),
+                };
+                output::lmi(prepared, &request, report)
+            },
         ),
         Command::Solve { file, format } => with_prepared(
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, sources| {
+            |prepared, report| {
                 let solutions = pipeline::solve(prepared);
-                print_verdicts(prepared, &solutions, sources, &file, options);
-                output::solutions(&solutions, format, options)
+                print_verdicts(prepared, &solutions, report);
+                output::solutions(&solutions, format, report)
             },
         ),
         Command::Simulate {
@@ -269,18 +397,18 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, sources| {
+            |prepared, report| {
                 let request = output::SimulateRequest {
                     format,
                     csv: csv.as_deref(),
                     plot: plot.as_deref(),
                     every,
                     quiet,
+                    inputs: &inputs(report.sources),
                 };
-                let report = |solutions: &[SolveResult]| {
-                    print_verdicts(prepared, solutions, sources, &file, options)
-                };
-                output::simulate(prepared, &request, options, &report)
+                let verdicts =
+                    |solutions: &[SolveResult]| print_verdicts(prepared, solutions, report);
+                output::simulate(prepared, &request, report, &verdicts)
             },
         ),
         Command::Run {
@@ -291,56 +419,115 @@ fn dispatch(command: Command, options: RenderOptions) -> u8 {
             &file,
             options,
             &PolytopeOptions::default(),
-            |prepared, sources| {
-                let report = |solutions: &[SolveResult]| {
-                    print_verdicts(prepared, solutions, sources, &file, options)
-                };
-                run::run(prepared, &file, output.as_deref(), quiet, options, &report)
+            |prepared, report| {
+                let verdicts =
+                    |solutions: &[SolveResult]| print_verdicts(prepared, solutions, report);
+                run::run(prepared, &file, output.as_deref(), quiet, report, &verdicts)
             },
         ),
-        Command::Fmt { files, check } => files
-            .iter()
-            .map(|file| fmt_file(file, check, options))
-            .max()
-            .unwrap_or(0),
+        Command::Fmt { files, check } => {
+            let (files, status) = fmt_targets(&files, options);
+            files
+                .iter()
+                .map(|file| fmt_file(file, check, options))
+                .fold(status, u8::max)
+        }
     }
+}
+
+/// The files `syncc fmt` formats: each argument that is not a directory, and
+/// every `.sync` file under each argument that is (recursively, in sorted
+/// order; hidden entries are skipped and symbolic links to directories are
+/// not followed). The status is [`EXIT_INPUT`] when a directory could not be
+/// read (the error is printed), 0 otherwise.
+fn fmt_targets(paths: &[String], options: RenderOptions) -> (Vec<String>, u8) {
+    fn walk(dir: &std::path::Path, files: &mut Vec<String>, options: RenderOptions) -> u8 {
+        let unreadable = |e: &std::io::Error| {
+            let path = dir.display().to_string();
+            report(&SourceMap::new(), &path, options).fail(&CliError::Unreadable {
+                path: path.clone(),
+                reason: io_reason(e),
+            })
+        };
+        let mut entries = Vec::new();
+        match std::fs::read_dir(dir) {
+            Ok(listing) => {
+                for entry in listing {
+                    match entry {
+                        Ok(entry) => entries.push(entry),
+                        Err(e) => return unreadable(&e),
+                    }
+                }
+            }
+            Err(e) => return unreadable(&e),
+        }
+        entries.sort_by_key(std::fs::DirEntry::file_name);
+        let mut status = 0;
+        for entry in entries {
+            let path = entry.path();
+            if entry.file_name().to_string_lossy().starts_with('.') {
+                continue;
+            }
+            match entry.file_type() {
+                Ok(kind) if kind.is_dir() => status = status.max(walk(&path, files, options)),
+                Ok(_) if path.extension().is_some_and(|x| x == "sync") => {
+                    files.push(path.to_string_lossy().into_owned())
+                }
+                Ok(_) => {}
+                Err(e) => status = status.max(unreadable(&e)),
+            }
+        }
+        status
+    }
+    let mut files = Vec::new();
+    let mut status = 0;
+    for path in paths {
+        if std::path::Path::new(path).is_dir() {
+            status = status.max(walk(std::path::Path::new(path), &mut files, options));
+        } else {
+            files.push(path.clone());
+        }
+    }
+    (files, status)
 }
 
 /// Formats one file (in place, or only reports it with `check`).
 fn fmt_file(path: &str, check: bool, options: RenderOptions) -> u8 {
+    let mut sources = SourceMap::new();
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!(
-                "error[sync::cli::unreadable]: cannot read `{path}`: {}",
-                io_reason(&e)
-            );
-            return EXIT_INPUT;
+            return report(&sources, path, options).fail(&CliError::Unreadable {
+                path: path.to_owned(),
+                reason: io_reason(&e),
+            })
         }
     };
     match syncc::format::format_source(&text) {
         Ok(formatted) if formatted == text => 0,
-        Ok(_) if check => {
-            println!("{path}");
-            EXIT_INPUT
-        }
+        Ok(_) if check => stdout::finish(&format!("{path}\n"), EXIT_INPUT, options),
         Ok(formatted) => {
-            match output::write_atomic(std::path::Path::new(path), formatted.as_bytes()) {
+            let path = std::path::Path::new(path);
+            match rewrite::rewrite(path, text.as_bytes(), formatted.as_bytes()) {
                 Ok(()) => 0,
-                Err(message) => {
-                    eprintln!("error[sync::cli::write]: {message}");
-                    EXIT_INPUT
-                }
+                Err(e) => report(&sources, &path.display().to_string(), options).fail(&e),
             }
         }
         Err(error) => {
-            let mut sources = SourceMap::new();
             sources.add(path, text, syncc::source::Origin::User);
-            let problems = [FrontendError::from(error)];
-            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            report(&sources, path, options).print([&FrontendError::from(error)]);
             EXIT_INPUT
         }
     }
+}
+
+/// The user files a run reads (the scenario and its imports).
+fn inputs(sources: &SourceMap) -> Vec<String> {
+    sources
+        .files()
+        .filter(|(_, f)| matches!(f.origin, syncc::source::Origin::User))
+        .map(|(_, f)| f.name.clone())
+        .collect()
 }
 
 /// Reads and checks a file, printing diagnostics; `None` on input errors.
@@ -348,23 +535,27 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
     let text = match read_source(path) {
         Ok(t) => t,
         Err(reason) => {
-            eprintln!("error[sync::cli::unreadable]: cannot read `{path}`: {reason}");
-            return Err(EXIT_INPUT);
+            let error = CliError::Unreadable {
+                path: path.to_owned(),
+                reason,
+            };
+            return Err(report(&SourceMap::new(), path, options).fail(&error));
         }
     };
+    let panics = panic::count();
     let (sources, result) = check::check_text(path, &text, &FileLoader);
+    // Nothing in the front end panics on purpose: a panic there (caught by
+    // its thread) is a bug, not an input error.
+    if panic::count() > panics {
+        return Err(panic::report(options));
+    }
     match result {
         Ok(checked) => {
-            if !checked.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    render_frontend(&checked.warnings, &sources, path, options)
-                );
-            }
+            report(&sources, path, options).print(&checked.warnings);
             Ok((sources, checked))
         }
         Err(problems) => {
-            eprint!("{}", render_frontend(&problems, &sources, path, options));
+            report(&sources, path, options).print(&problems);
             Err(EXIT_INPUT)
         }
     }
@@ -373,12 +564,12 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
 fn check_only(path: &str, deny_warnings: bool, options: RenderOptions) -> u8 {
     match load_checked(path, options) {
         Ok((_, checked)) => {
-            print!("{}", check::summary(&checked, path));
-            if deny_warnings && !checked.warnings.is_empty() {
+            let code = if deny_warnings && !checked.warnings.is_empty() {
                 EXIT_INPUT
             } else {
                 0
-            }
+            };
+            stdout::finish(&check::summary(&checked, path), code, options)
         }
         Err(code) => code,
     }
@@ -390,64 +581,37 @@ fn with_prepared(
     path: &str,
     options: RenderOptions,
     polytope: &PolytopeOptions,
-    then: impl FnOnce(&Prepared, &SourceMap) -> u8,
+    then: impl FnOnce(&Prepared, &Report) -> u8,
 ) -> u8 {
     let (sources, checked) = match load_checked(path, options) {
         Ok(loaded) => loaded,
         Err(code) => return code,
     };
+    let report = report(&sources, path, options);
     let Some(scenario) = checked.scenario else {
-        eprintln!(
-            "error[sync::cli::no_scenario]: `{path}` is a model library: it declares no scenario"
-        );
-        return EXIT_INPUT;
+        return report.fail(&CliError::NoScenario {
+            path: path.to_owned(),
+        });
     };
     match pipeline::prepare(scenario, polytope) {
         Ok(prepared) => {
-            if !prepared.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    render_models(&prepared.warnings, &sources, path, options)
-                );
-            }
-            then(&prepared, &sources)
+            report.print(&prepared.warnings);
+            then(&prepared, &report)
         }
         Err(problems) => {
-            eprint!("{}", render_models(&problems, &sources, path, options));
+            report.print(&problems);
             EXIT_INPUT
         }
     }
 }
 
-fn render_frontend(
-    problems: &[FrontendError],
-    sources: &SourceMap,
-    path: &str,
-    options: RenderOptions,
-) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| (p as &dyn miette::Diagnostic, p.span()))
-        .collect();
-    diag::render(&items, sources, path, options)
-}
-
-fn render_models(
-    problems: &[ModelError],
-    sources: &SourceMap,
-    path: &str,
-    options: RenderOptions,
-) -> String {
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = problems
-        .iter()
-        .map(|p| {
-            (
-                p as &dyn miette::Diagnostic,
-                p.span().unwrap_or(Span::file_start(SourceId(0))),
-            )
-        })
-        .collect();
-    diag::render(&items, sources, path, options)
+/// Diagnostics of the run on `path` that read `sources`.
+fn report<'a>(sources: &'a SourceMap, path: &'a str, options: RenderOptions) -> Report<'a> {
+    Report {
+        sources,
+        subject: path,
+        options,
+    }
 }
 
 /// One robot's LMI result.
@@ -455,38 +619,9 @@ pub type SolveResult = Result<lmi::RobotSolution, lmi::LmiError>;
 
 /// Prints, as diagnostics pointing at the scenario, why robots' LMIs are
 /// violated or infeasible.
-fn print_verdicts(
-    prepared: &Prepared,
-    solutions: &[SolveResult],
-    sources: &SourceMap,
-    path: &str,
-    options: RenderOptions,
-) {
-    let verdicts = pipeline::verdicts(prepared, solutions);
-    if verdicts.is_empty() {
-        return;
-    }
-    let items: Vec<(&dyn miette::Diagnostic, Span)> = verdicts
-        .iter()
-        .map(|v| (v as &dyn miette::Diagnostic, v.span()))
-        .collect();
-    eprint!("{}", diag::render(&items, sources, path, options));
+fn print_verdicts(prepared: &Prepared, solutions: &[SolveResult], report: &Report) {
+    report.print(&pipeline::verdicts(prepared, solutions));
 }
 
-/// Renders LMI-stage errors (no source spans).
-pub fn render_lmi_error(error: &lmi::LmiError, options: RenderOptions) -> String {
-    let handler = if options.color {
-        miette::GraphicalReportHandler::new()
-    } else {
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-    };
-    let mut out = String::new();
-    if handler
-        .with_width(options.width)
-        .render_report(&mut out, error)
-        .is_err()
-    {
-        out = error.to_string();
-    }
-    out
-}
+#[cfg(test)]
+mod tests;

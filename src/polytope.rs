@@ -1,5 +1,5 @@
 //! The polytope stage: owns the sound vertex set `D_v` of an inertia matrix
-//! `D = A(q, delta)` over an uncertainty box (NOTES §5, LMI (20)).
+//! `D = A(q, delta)` over an uncertainty box (docs/paper.md §5, LMI (20)).
 //!
 //! 1. Atom analysis: `D` is expanded ([`ExprPool::expand`], trigonometric
 //!    canonical form) into a polynomial whose symbols are the *atoms*:
@@ -368,12 +368,12 @@ fn base_atom(
         },
         Sym::Opaque(id) => {
             let text = pool.display(id);
-            let r = pool.eval_interval(id, &ubox.interval_env()).map_err(|e| {
-                PolytopeError::AtomRange {
+            let r = pool
+                .eval_interval(id, &ubox.interval_env())
+                .map_err(|error| PolytopeError::AtomEnclosure {
                     atom: text.clone(),
-                    reason: e.to_string(),
-                }
-            })?;
+                    error,
+                })?;
             if !r.is_bounded() {
                 return Err(PolytopeError::AtomRange {
                     atom: text,

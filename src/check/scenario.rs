@@ -4,6 +4,7 @@
 
 use super::error::{one_of, suggest, CheckError};
 use super::expr::{Checker, Scope, Typed};
+use crate::diag::Located;
 use crate::ir::{self, Controller, Expr, Method, Objective, PairSet, RobotParam, Simulation};
 use crate::span::Span;
 use crate::syntax::ast::{
@@ -36,7 +37,7 @@ const METHODS: &[&str] = &["rk4", "dopri5"];
 const PAIR_SETS: &[&str] = &["neighbours", "all"];
 const GENERATORS: &[&str] = &["complete", "ring", "path", "star"];
 
-/// Default LMI margin eps (NOTES §4).
+/// Default LMI margin eps (docs/paper.md §4).
 pub const DEFAULT_MARGIN: f64 = 1e-6;
 
 /// Checks a scenario against the models in scope.
@@ -1155,13 +1156,18 @@ fn check_graph(
                     .filter(|&v| component[v] == c)
                     .map(|v| names[v])
                     .collect();
-                format!("{{{}}}", members.join(", "))
+                format!("{{{}}}", crate::diag::bounded_list(members))
             })
             .collect();
+        let components = if groups.len() <= crate::diag::MAX_LISTED {
+            groups.join(" and ")
+        } else {
+            crate::diag::bounded_list(groups)
+        };
         errors.push(CheckError::Disconnected {
             span: graph_span,
             count,
-            components: groups.join(" and "),
+            components,
         });
         return None;
     }

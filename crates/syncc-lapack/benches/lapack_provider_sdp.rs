@@ -1,7 +1,7 @@
 //! Timing of small Clarabel SDP solves through the pure-Rust BLAS/LAPACK
 //! provider, and of the provider's eigen/SVD kernels at cone-like sizes.
 //!
-//! Run: `cargo bench --bench lapack_provider_sdp`
+//! Run: `cargo bench -p syncc-lapack --bench lapack_provider_sdp`
 #![allow(non_snake_case)]
 
 use clarabel::algebra::CscMatrix;
