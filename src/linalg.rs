@@ -56,6 +56,18 @@ pub const MAX_QR_ITERATIONS: usize = 10_000;
 /// Why [`symmetric_eigenvalues`] gave no eigenvalues.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error, miette::Diagnostic)]
 pub enum EigenError {
+    /// The matrix is not square.
+    #[error("expected a square matrix, found {rows}x{cols}")]
+    #[diagnostic(
+        code(sync::linalg::not_square),
+        help("report this as a bug in syncc: every matrix it checks is square")
+    )]
+    NotSquare {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
     /// An entry is NaN or infinite.
     #[error("expected a matrix of finite numbers, found a NaN or infinite entry")]
     #[diagnostic(
@@ -137,14 +149,27 @@ impl SymmetricEigenvalues {
     }
 }
 
-/// The eigenvalues of `(m + m')/2` (`m` square), ascending, and their
-/// rounding level.
+/// The eigenvalues of `(m + m')/2`, ascending, and their rounding level
+/// (none for a 0 x 0 matrix).
 pub fn symmetric_eigenvalues(m: &DMatrix<f64>) -> Result<SymmetricEigenvalues, EigenError> {
+    if !m.is_square() {
+        return Err(EigenError::NotSquare {
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
+    }
     if m.iter().any(|x| !x.is_finite()) {
         return Err(EigenError::NotFinite);
     }
     let s = symmetric_part(m);
     let rounding_level = rounding_level(&s);
+    if s.is_empty() {
+        // nalgebra's tridiagonalisation rejects a 0 x 0 matrix
+        return Ok(SymmetricEigenvalues {
+            values: Vec::new(),
+            rounding_level,
+        });
+    }
     let eig = SymmetricEigen::try_new(s, f64::EPSILON, MAX_QR_ITERATIONS).ok_or(
         EigenError::NoConvergence {
             iterations: MAX_QR_ITERATIONS,

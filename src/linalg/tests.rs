@@ -20,6 +20,17 @@ fn eigenvalues_are_those_of_the_symmetric_part_ascending() {
 }
 
 #[test]
+fn empty_and_non_square_matrices_do_not_panic() {
+    let e = symmetric_eigenvalues(&DMatrix::zeros(0, 0)).unwrap();
+    assert!(e.values().is_empty());
+    assert_eq!((e.min(), e.max()), (None, None));
+    assert_eq!(
+        symmetric_eigenvalues(&DMatrix::zeros(2, 3)),
+        Err(EigenError::NotSquare { rows: 2, cols: 3 })
+    );
+}
+
+#[test]
 fn non_finite_entries_are_an_error() {
     let mut m = DMatrix::<f64>::identity(3, 3);
     m[(1, 2)] = f64::NAN;
