@@ -12,8 +12,8 @@
 //!   program that uses it supplies one (for instance through a `blas-src` /
 //!   `lapack-src` backend).
 //!
-//! This library crate defines no `#[no_mangle]` symbol itself
-//! (`#![forbid(unsafe_code)]` in `lib.rs` rules them out). See
+//! This library crate exports no unmangled symbol itself:
+//! `#![forbid(unsafe_code)]` in `lib.rs` rules such exports out. See
 //! `docs/lapack_provider.md`.
 
 // With `system-blas`, the symbols come from the system OpenBLAS (which
