@@ -8,6 +8,7 @@
 
 mod error;
 mod figure;
+mod loader;
 mod output;
 mod panic;
 mod rewrite;
@@ -24,7 +25,7 @@ use syncc::diag::RenderOptions;
 use syncc::lmi;
 use syncc::pipeline::{self, Prepared};
 use syncc::polytope::PolytopeOptions;
-use syncc::source::{SourceLoader, SourceMap};
+use syncc::source::SourceMap;
 
 pub use error::{CliError, Report};
 
@@ -58,6 +59,10 @@ struct Cli {
     /// When to colour diagnostics.
     #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
     color: Color,
+    /// The project root: imports may read files inside it only (default:
+    /// the folder of the file given).
+    #[arg(long, value_name = "DIR", global = true)]
+    root: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -176,15 +181,6 @@ enum Command {
     },
 }
 
-/// Reads imported files from disk.
-pub struct FileLoader;
-
-impl SourceLoader for FileLoader {
-    fn load(&self, path: &str) -> Result<String, String> {
-        read_source(path)
-    }
-}
-
 /// Reads a source file: a regular file of at most the parser's size limit.
 pub fn read_source(path: &str) -> Result<String, String> {
     let metadata = std::fs::metadata(path).map_err(|e| io_reason(&e))?;
@@ -294,6 +290,7 @@ pub fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => return ExitCode::from(usage(&e)),
     };
+    loader::set_root(cli.root.clone());
     let color = colour(cli.color, std::io::stderr().is_terminal());
     let width = std::env::var("COLUMNS")
         .ok()
@@ -542,8 +539,15 @@ fn load_checked(path: &str, options: RenderOptions) -> Result<(SourceMap, Checke
             return Err(report(&SourceMap::new(), path, options).fail(&error));
         }
     };
+    let loader = match loader::FileLoader::for_root_file(path) {
+        Ok(loader) => loader,
+        Err(message) => {
+            let error = CliError::Root { message };
+            return Err(report(&SourceMap::new(), path, options).fail(&error));
+        }
+    };
     let panics = panic::count();
-    let (sources, result) = check::check_text(path, &text, &FileLoader);
+    let (sources, result) = check::check_text(path, &text, &loader);
     // Nothing in the front end panics on purpose: a panic there (caught by
     // its thread) is a bug, not an input error.
     if panic::count() > panics {

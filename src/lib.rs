@@ -21,7 +21,8 @@
 //! [`pipeline`] joins the stages after the check for the CLI's subcommands;
 //! [`diag`] renders every stage's diagnostics; [`blas_backend`] selects the
 //! BLAS/LAPACK Clarabel's SDP solver calls (by default the pure-Rust
-//! `syncc-lapack` crate).
+//! `syncc-lapack` crate); [`stack`] grows the stack on demand for the
+//! recursive walks; [`number`] formats numbers for every text output.
 //!
 //! Every stage's error is a miette `Diagnostic` with a code
 //! (`sync::stage::name`) and implements [`diag::Located`] (its main span, or
@@ -46,11 +47,13 @@ pub mod ir;
 pub mod linalg;
 pub mod lmi;
 pub mod models;
+pub mod number;
 pub mod pipeline;
 pub mod polytope;
 pub mod simulate;
 pub mod source;
 pub mod span;
+pub mod stack;
 pub mod symbolic;
 pub mod syntax;
 pub mod units;
