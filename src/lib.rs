@@ -16,12 +16,13 @@
 //! | simulate | [`simulate`] | [`simulate::Network`] | [`simulate::Comparison`]: both closed loops' metrics |
 //!
 //! [`ir`] is the checked intermediate representation every stage after the
-//! check consumes; [`units`] owns physical dimensions and the unit table.
+//! check consumes; [`units`] owns physical dimensions and the unit table;
+//! [`linalg`] owns symmetric eigenvalues and their tolerance policy.
 //! [`pipeline`] joins the stages after the check for the CLI's subcommands;
-//! [`diag`] renders every stage's diagnostics; [`lapack_provider`] supplies
-//! the BLAS/LAPACK symbols Clarabel's SDP solver calls, in pure Rust;
-//! [`stack`] grows the stack on demand for the recursive walks; [`number`]
-//! formats numbers for every text output.
+//! [`diag`] renders every stage's diagnostics; [`blas_backend`] selects the
+//! BLAS/LAPACK Clarabel's SDP solver calls (by default the pure-Rust
+//! `syncc-lapack` crate); [`stack`] grows the stack on demand for the
+//! recursive walks; [`number`] formats numbers for every text output.
 //!
 //! Every stage's error is a miette `Diagnostic` with a code
 //! (`sync::stage::name`) and implements [`diag::Located`] (its main span, or
@@ -36,14 +37,14 @@
 //!
 //! [`format`] prints a parsed file back in canonical form, from its AST and
 //! the trivia the parse recorded beside it.
-#![deny(unsafe_code)]
+#![forbid(unsafe_code)]
 
+pub mod blas_backend;
 pub mod check;
 pub mod diag;
 pub mod format;
 pub mod ir;
-#[allow(unsafe_code)]
-pub mod lapack_provider;
+pub mod linalg;
 pub mod lmi;
 pub mod models;
 pub mod number;
