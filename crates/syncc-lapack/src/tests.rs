@@ -69,30 +69,44 @@ fn uplo_of(u: bool) -> u8 {
 
 // ------------------------------------------------ gemm's fixed-size path ---
 
-/// Exact bit pattern of a float, to compare results bit for bit (NaN
-/// payloads and the sign of zero included).
+/// Bit pattern of a float, to compare results bit for bit: the sign of
+/// zero and infinities included, every NaN one pattern. Rust does not
+/// specify the sign and payload of a NaN an operation returns (an
+/// optimised build may swap the operands of `a * b`, and so which NaN
+/// survives), so only "a NaN" is a property the two paths can share.
 trait Bits: super::Real {
     fn bits(self) -> u64;
 }
 
+/// The one pattern [`Bits::bits`] gives every NaN (none of the finite or
+/// infinite values has it in either width).
+const ANY_NAN: u64 = u64::MAX;
+
 impl Bits for f64 {
     fn bits(self) -> u64 {
-        self.to_bits()
+        if self.is_nan() {
+            ANY_NAN
+        } else {
+            self.to_bits()
+        }
     }
 }
 
 impl Bits for f32 {
     fn bits(self) -> u64 {
-        u64::from(self.to_bits())
+        if self.is_nan() {
+            ANY_NAN
+        } else {
+            u64::from(self.to_bits())
+        }
     }
 }
 
 /// A random entry, now and then one of the values whose arithmetic is
 /// special (signed zeros, infinities, NaNs, huge and tiny), so the
-/// comparison also covers the sign of zero and NaN propagation.
+/// comparison also covers the sign of zero and where NaNs propagate.
 fn entry<T: Bits>(r: &mut ChaCha8Rng, specials: bool) -> T {
-    // Two NaNs with different payloads: when both operands of an operation
-    // are NaN, which payload survives depends on the operand order.
+    // Two NaNs with different payloads, as Clarabel's data may hold.
     let nan2 = f64::from_bits(0xfff8_0000_0000_0123);
     let x: f64 = if specials && r.gen_range(0..6) == 0 {
         [
