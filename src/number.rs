@@ -1,7 +1,13 @@
 //! Number formatting shared by the text outputs (reports, tables,
 //! diagnostics): fixed decimals for ordinary magnitudes, and exponent
 //! notation where fixed decimals would mislead — a nonzero number that
-//! would print as `0.0000`, or a huge one spelled out digit by digit.
+//! would print as `0.0000`, or a huge one spelled out digit by digit; and
+//! [`push_exponent`], std's `{:.P$e}` without `core::fmt` for the bulk
+//! outputs.
+
+mod exponent;
+
+pub use exponent::push_exponent;
 
 /// Magnitudes at or above this print in exponent notation.
 const HUGE: f64 = 1e12;

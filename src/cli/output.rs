@@ -316,69 +316,23 @@ pub struct Figures {
     pub runs: Vec<simulate::Trajectory>,
 }
 
-/// The most trajectory values (f64, 32 MB) [`run_simulation`] keeps in
-/// memory to run the synchronised loop beside the tracking-only one while
-/// the CSV streams the tracking-only run; a longer trajectory file runs the
-/// loops one after the other (the same results and file either way).
-const REPLAY_BUDGET: usize = 1 << 22;
+/// The most bytes of CSV text (32 MB) [`run_simulation`] keeps in memory
+/// to run the synchronised loop beside the tracking-only one while the CSV
+/// streams the tracking-only run: the synchronised loop formats its rows
+/// on its own thread and they are written after the tracking-only run's. A
+/// longer trajectory file runs the loops one after the other (the same
+/// results and file either way).
+const REPLAY_BUDGET: usize = 32 << 20;
 
 /// The most samples per run [`run_simulation`] keeps in memory for the
-/// same purpose (a fleet's decimated CSV has a few dozen): beyond them the
-/// loops run one after the other, so memory does not grow with the
-/// duration.
-const REPLAY_SAMPLES: usize = 256;
+/// same purpose (a fleet's decimated CSV has a few dozen, the paper's 4 s
+/// at the default decimation 402): beyond them the loops run one after the
+/// other, so memory does not grow with the duration.
+const REPLAY_SAMPLES: usize = 512;
 
-/// The samples of one run kept in memory ([`Replay::replay`] hands them
-/// to another sink afterwards, in order).
-#[derive(Default)]
-struct Replay {
-    names: Vec<String>,
-    pairs: Vec<(usize, usize)>,
-    joints: usize,
-    /// Per sample: the loop, the time, and x, x', xbar, e, tau (robot-major)
-    /// then the pairs' synchronisation errors.
-    samples: Vec<(Controller, f64, Vec<f64>)>,
-}
-
-impl TrajectorySink for Replay {
-    fn sample(&mut self, s: &simulate::Sample<'_>) -> Result<(), String> {
-        if self.samples.is_empty() {
-            self.names = s.names.to_vec();
-            self.pairs = s.pairs.to_vec();
-            self.joints = s.joints;
-        }
-        let mut values = Vec::with_capacity(5 * s.x.len() + s.sync_error.len());
-        for part in [s.x, s.dx, s.xbar, s.e, s.tau, s.sync_error] {
-            values.extend_from_slice(part);
-        }
-        self.samples.push((s.controller, s.t, values));
-        Ok(())
-    }
-}
-
-impl Replay {
-    /// Sends every kept sample to `sink`, in the order they came.
-    fn replay(&self, sink: &mut dyn TrajectorySink) -> Result<(), String> {
-        let m = self.names.len() * self.joints;
-        for (controller, t, values) in &self.samples {
-            let part = |k: usize| values.get(k * m..(k + 1) * m).unwrap_or_default();
-            sink.sample(&simulate::Sample {
-                controller: *controller,
-                t: *t,
-                joints: self.joints,
-                names: &self.names,
-                x: part(0),
-                dx: part(1),
-                xbar: part(2),
-                e: part(3),
-                tau: part(4),
-                pairs: &self.pairs,
-                sync_error: values.get(5 * m..).unwrap_or_default(),
-            })?;
-        }
-        Ok(())
-    }
-}
+/// The widest CSV field: a comma and `{:.9e}` of a negative number with a
+/// three-digit negative exponent (`,-1.234567890e-308`).
+const CSV_FIELD_BYTES: usize = 18;
 
 /// Up to two sinks fed the same samples (a `Send` [`Tee`] whose halves are
 /// optional).
@@ -407,7 +361,7 @@ impl TrajectorySink for Both<'_> {
     }
 }
 
-/// Whether the synchronised run's samples fit [`REPLAY_SAMPLES`] and
+/// Whether the synchronised run's CSV rows fit [`REPLAY_SAMPLES`] and
 /// [`REPLAY_BUDGET`].
 fn replay_fits(prepared: &Prepared, gains: &[nalgebra::DMatrix<f64>], config: &SimConfig) -> bool {
     let robots = prepared.scenario.robots.len();
@@ -416,25 +370,27 @@ fn replay_fits(prepared: &Prepared, gains: &[nalgebra::DMatrix<f64>], config: &S
     } else {
         prepared.scenario.graph.edges.len()
     };
-    let values = gains
+    let row_bytes = gains
         .iter()
         .map(|k| 5 * k.nrows())
         .sum::<usize>()
-        .saturating_add(pairs);
+        .saturating_add(pairs)
+        .saturating_add(1)
+        .saturating_mul(CSV_FIELD_BYTES);
     let grid = (config.duration / config.method.grid_dt()).ceil();
     let samples = if grid.is_finite() && grid < 1e15 {
         grid as usize / config.every.max(1) + 2
     } else {
         usize::MAX
     };
-    samples <= REPLAY_SAMPLES && values.saturating_mul(samples) <= REPLAY_BUDGET
+    samples <= REPLAY_SAMPLES && row_bytes.saturating_mul(samples) <= REPLAY_BUDGET
 }
 
 /// Runs both closed loops, streaming trajectories to the CSV writer and
 /// collecting the figures' samples when asked. The two loops run in
-/// parallel unless a CSV is asked and the synchronised run's samples,
-/// which then wait in memory for the tracking-only run's to be written
-/// first, exceed [`REPLAY_SAMPLES`] or [`REPLAY_BUDGET`].
+/// parallel unless a CSV is asked and the synchronised run's rows, which
+/// then wait in memory for the tracking-only run's to be written first,
+/// exceed [`REPLAY_SAMPLES`] or [`REPLAY_BUDGET`].
 pub fn run_simulation(
     prepared: &Prepared,
     gains: &[nalgebra::DMatrix<f64>],
@@ -456,7 +412,8 @@ pub fn run_simulation(
     ];
     let mut csv_sink = csv.map(CsvSink::new);
     let result = if csv_sink.is_none() || replay_fits(prepared, gains, &config) {
-        let mut replay = Replay::default();
+        // The synchronised run's rows, formatted on its loop's thread.
+        let mut synced_rows = CsvSink::without_header(Vec::new());
         let simulated = {
             let [tracking_figure, synced_figure] = &mut figures;
             let has_csv = csv_sink.is_some();
@@ -467,7 +424,7 @@ pub fn run_simulation(
                 figure.then_some(tracking_figure as &mut (dyn TrajectorySink + Send)),
             );
             let mut synced = Both(
-                has_csv.then_some(&mut replay as &mut (dyn TrajectorySink + Send)),
+                has_csv.then_some(&mut synced_rows as &mut (dyn TrajectorySink + Send)),
                 figure.then_some(synced_figure as &mut (dyn TrajectorySink + Send)),
             );
             pipeline::simulate_each(
@@ -480,8 +437,11 @@ pub fn run_simulation(
         };
         simulated.and_then(|comparison| {
             if let Some(csv) = csv_sink.as_mut() {
-                replay.replay(csv).map_err(|message| {
-                    pipeline::PipelineError::Simulate(simulate::SimulateError::Sink { message })
+                let rows = synced_rows.into_inner();
+                csv.get_mut().write_all(&rows).map_err(|e| {
+                    pipeline::PipelineError::Simulate(simulate::SimulateError::Sink {
+                        message: e.to_string(),
+                    })
                 })?;
             }
             Ok(comparison)

@@ -6,6 +6,7 @@
 use std::io::Write;
 
 use super::network::Controller;
+use crate::number::push_exponent;
 
 /// One decimated sample of a run. Per-robot arrays are flattened robot-major
 /// (`value[i * joints + k]` = joint k of robot i).
@@ -49,6 +50,8 @@ pub trait TrajectorySink {
 pub struct CsvSink<W: Write> {
     out: W,
     header_written: bool,
+    /// The row being formatted (one write per row).
+    row: Vec<u8>,
 }
 
 impl<W: Write> CsvSink<W> {
@@ -57,7 +60,23 @@ impl<W: Write> CsvSink<W> {
         CsvSink {
             out,
             header_written: false,
+            row: Vec::new(),
         }
+    }
+
+    /// Wraps `out` for rows that follow another sink's (the header is not
+    /// written again): the second run of a CSV formatted apart.
+    pub fn without_header(out: W) -> Self {
+        CsvSink {
+            out,
+            header_written: true,
+            row: Vec::new(),
+        }
+    }
+
+    /// The writer, to append to (rows of another [`CsvSink::without_header`]).
+    pub fn get_mut(&mut self) -> &mut W {
+        &mut self.out
     }
 
     /// Returns the writer (flush it yourself if it buffers).
@@ -82,18 +101,25 @@ impl<W: Write> CsvSink<W> {
             writeln!(self.out, "{h}")?;
             self.header_written = true;
         }
-        write!(self.out, "{},{:.9e}", s.controller.label(), s.t)?;
+        let row = &mut self.row;
+        row.clear();
+        row.extend_from_slice(s.controller.label().as_bytes());
+        row.push(b',');
+        push_exponent(row, s.t, 9);
         for i in 0..s.names.len() {
             for v in [s.x, s.dx, s.xbar, s.e, s.tau] {
-                for val in &v[i * n..(i + 1) * n] {
-                    write!(self.out, ",{val:.9e}")?;
+                for &val in &v[i * n..(i + 1) * n] {
+                    row.push(b',');
+                    push_exponent(row, val, 9);
                 }
             }
         }
-        for v in s.sync_error {
-            write!(self.out, ",{v:.9e}")?;
+        for &v in s.sync_error {
+            row.push(b',');
+            push_exponent(row, v, 9);
         }
-        writeln!(self.out)
+        row.push(b'\n');
+        self.out.write_all(row)
     }
 }
 
