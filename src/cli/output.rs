@@ -7,7 +7,9 @@ use super::target::{FolderKind, Target};
 use super::{Format, LmiFormat, Report, EXIT_LMI, EXIT_SIMULATION};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
+use std::sync::atomic::{AtomicU64, Ordering};
 use syncc::lmi::{self, SolveOptions, Solved};
+use syncc::models;
 use syncc::pipeline::{self, Prepared, SolveResult};
 use syncc::simulate::{self, Comparison, Controller, CsvSink, SimConfig, Tee, TrajectorySink};
 
@@ -363,16 +365,18 @@ impl TrajectorySink for Both<'_> {
 
 /// Whether the synchronised run's CSV rows fit [`REPLAY_SAMPLES`] and
 /// [`REPLAY_BUDGET`].
-fn replay_fits(prepared: &Prepared, gains: &[nalgebra::DMatrix<f64>], config: &SimConfig) -> bool {
+fn replay_fits(prepared: &Prepared, config: &SimConfig) -> bool {
     let robots = prepared.scenario.robots.len();
     let pairs = if config.all_pairs {
         robots.saturating_mul(robots.saturating_sub(1)) / 2
     } else {
         prepared.scenario.graph.edges.len()
     };
-    let row_bytes = gains
+    let row_bytes = prepared
+        .scenario
+        .robots
         .iter()
-        .map(|k| 5 * k.nrows())
+        .map(|r| 5 * r.controller.k.nrows())
         .sum::<usize>()
         .saturating_add(pairs)
         .saturating_add(1)
@@ -411,7 +415,7 @@ pub fn run_simulation(
         super::figure::FigureSink::new(),
     ];
     let mut csv_sink = csv.map(CsvSink::new);
-    let result = if csv_sink.is_none() || replay_fits(prepared, gains, &config) {
+    let result = if csv_sink.is_none() || replay_fits(prepared, &config) {
         // The synchronised run's rows, formatted on its loop's thread.
         let mut synced_rows = CsvSink::without_header(Vec::new());
         let simulated = {
@@ -436,14 +440,7 @@ pub fn run_simulation(
             )
         };
         simulated.and_then(|comparison| {
-            if let Some(csv) = csv_sink.as_mut() {
-                let rows = synced_rows.into_inner();
-                csv.get_mut().write_all(&rows).map_err(|e| {
-                    pipeline::PipelineError::Simulate(simulate::SimulateError::Sink {
-                        message: e.to_string(),
-                    })
-                })?;
-            }
+            append_rows(csv_sink.as_mut(), synced_rows)?;
             Ok(comparison)
         })
     } else {
@@ -464,25 +461,170 @@ pub fn run_simulation(
         b.finish_and_clear();
     }
     let comparison = result?;
-    let svg = if figure {
-        let runs: Vec<&simulate::Trajectory> = [Controller::TrackingOnly, Controller::Synchronised]
-            .iter()
-            .filter_map(|c| figures.iter().find_map(|f| f.samples().get(*c)))
-            .collect();
-        let title = format!(
-            "{}: synchronisation error |e_i - e_j|",
-            prepared.scenario.name
-        );
-        let svg = simulate::plot_svg(&runs, &title, 900, 600)
-            .map_err(pipeline::PipelineError::Simulate)?;
-        Some(Figures {
-            svg,
-            runs: runs.into_iter().cloned().collect(),
+    Ok((comparison, figures_of(prepared, &figures, figure)?))
+}
+
+/// Appends the synchronised run's rows, formatted apart, to the CSV.
+fn append_rows(
+    csv: Option<&mut CsvSink<&mut (dyn Write + Send)>>,
+    rows: CsvSink<Vec<u8>>,
+) -> Result<(), pipeline::PipelineError> {
+    let Some(csv) = csv else { return Ok(()) };
+    csv.get_mut().write_all(&rows.into_inner()).map_err(|e| {
+        pipeline::PipelineError::Simulate(simulate::SimulateError::Sink {
+            message: e.to_string(),
         })
-    } else {
-        None
+    })
+}
+
+/// The figures of both runs from their samples, when asked.
+fn figures_of(
+    prepared: &Prepared,
+    figures: &[super::figure::FigureSink; 2],
+    figure: bool,
+) -> Result<Option<Figures>, pipeline::PipelineError> {
+    if !figure {
+        return Ok(None);
+    }
+    let runs: Vec<&simulate::Trajectory> = [Controller::TrackingOnly, Controller::Synchronised]
+        .iter()
+        .filter_map(|c| figures.iter().find_map(|f| f.samples().get(*c)))
+        .collect();
+    let title = format!(
+        "{}: synchronisation error |e_i - e_j|",
+        prepared.scenario.name
+    );
+    let svg =
+        simulate::plot_svg(&runs, &title, 900, 600).map_err(pipeline::PipelineError::Simulate)?;
+    Ok(Some(Figures {
+        svg,
+        runs: runs.into_iter().cloned().collect(),
+    }))
+}
+
+/// Whether [`run_simulation`] runs the two loops side by side for a CSV
+/// (when `csv`) decimated by `every`, and so whether
+/// [`run_simulation_beside`] may run them.
+pub fn loops_side_by_side(prepared: &Prepared, every: usize, csv: bool) -> bool {
+    !csv || replay_fits(
+        prepared,
+        &pipeline::sim_config(&prepared.scenario.simulation, every),
+    )
+}
+
+/// What [`run_simulation_beside`] returns: `first`'s exit code, or the
+/// simulation's outcome and `first`'s result.
+pub type Beside<T> = Result<
+    (
+        Result<(Comparison, Option<Figures>), pipeline::PipelineError>,
+        T,
+    ),
+    u8,
+>;
+
+/// [`run_simulation`] with the figure, for a network whose loops run side
+/// by side ([`loops_side_by_side`]) and do not step their robots in
+/// parallel (a small one): the tracking-only loop, which needs no
+/// synchronising gains, starts at once on a thread of its own, beside
+/// `first` on this thread, which returns the gains (the solve) or an exit
+/// code; the synchronised loop then runs here. The same results and files
+/// as [`run_simulation`].
+pub fn run_simulation_beside<T>(
+    prepared: &Prepared,
+    every: usize,
+    csv: Option<&mut (dyn Write + Send)>,
+    quiet: bool,
+    first: impl FnOnce() -> Result<(Vec<nalgebra::DMatrix<f64>>, T), u8>,
+) -> Beside<T> {
+    let config = pipeline::sim_config(&prepared.scenario.simulation, every);
+    let bar = progress_bar(quiet);
+    let done = [AtomicU64::new(0), AtomicU64::new(0)];
+    let report = |which: usize, f: f64| {
+        done[which].store(f.to_bits(), Ordering::Relaxed);
+        if let Some(b) = &bar {
+            let a = f64::from_bits(done[0].load(Ordering::Relaxed));
+            let c = f64::from_bits(done[1].load(Ordering::Relaxed));
+            b.set_position((0.5 * (a + c) * 1000.0) as u64);
+        }
     };
-    Ok((comparison, svg))
+    let mut figures = [
+        super::figure::FigureSink::new(),
+        super::figure::FigureSink::new(),
+    ];
+    let mut csv_sink = csv.map(CsvSink::new);
+    let mut synced_rows = CsvSink::without_header(Vec::new());
+    let has_csv = csv_sink.is_some();
+    // No gains yet: the tracking-only loop ignores Ks.
+    let network = match models::network(&prepared.scenario, &prepared.symbolic, &[]) {
+        Ok(network) => network,
+        Err(e) => return first().map(|(_, then)| (Err(pipeline::PipelineError::Model(e)), then)),
+    };
+    let [tracking_figure, synced_figure] = &mut figures;
+    let outcome = std::thread::scope(|scope| {
+        let report = &report;
+        let tracking = {
+            let mut sink = Both(
+                csv_sink
+                    .as_mut()
+                    .map(|c| c as &mut (dyn TrajectorySink + Send)),
+                Some(tracking_figure as &mut (dyn TrajectorySink + Send)),
+            );
+            let (network, config) = (&network, &config);
+            scope.spawn(move || {
+                let mut progress = |f| report(0, f);
+                let sink = sink.sink().map(|s| s as &mut dyn TrajectorySink);
+                simulate::simulate(
+                    network,
+                    config,
+                    Controller::TrackingOnly,
+                    sink,
+                    Some(&mut progress),
+                )
+            })
+        };
+        // A panic of the tracking-only loop is the process's internal
+        // error, as it would be on this thread.
+        let join = |h: std::thread::ScopedJoinHandle<'_, _>| {
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+        };
+        let (gains, then) = match first() {
+            Ok(first) => first,
+            Err(code) => {
+                // The run stops: the loop's outcome is not needed.
+                let _ = join(tracking);
+                return Err(code);
+            }
+        };
+        let mut synced_network = network.clone();
+        for (robot, ks) in synced_network.robots.iter_mut().zip(gains) {
+            robot.ks = ks;
+        }
+        let mut sink = Both(
+            has_csv.then_some(&mut synced_rows as &mut (dyn TrajectorySink + Send)),
+            Some(synced_figure as &mut (dyn TrajectorySink + Send)),
+        );
+        let mut progress = |f| report(1, f);
+        let synced = simulate::simulate(
+            &synced_network,
+            &config,
+            Controller::Synchronised,
+            sink.sink().map(|s| s as &mut dyn TrajectorySink),
+            Some(&mut progress),
+        );
+        Ok(((join(tracking), synced), then))
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let ((tracking, synced), then) = outcome?;
+    let simulated = (|| {
+        let tracking = tracking.map_err(pipeline::PipelineError::Simulate)?;
+        let synced = synced.map_err(pipeline::PipelineError::Simulate)?;
+        append_rows(csv_sink.as_mut(), synced_rows)?;
+        let comparison = Comparison::new(&config, tracking, synced);
+        Ok((comparison, figures_of(prepared, &figures, true)?))
+    })();
+    Ok((simulated, then))
 }
 
 /// `syncc simulate`.

@@ -94,29 +94,6 @@ pub fn run(
         ("model checks", request.front.models),
     ];
 
-    let started = Instant::now();
-    let mut solutions = pipeline::solve_lmis(prepared);
-    timings.push(("solve and certify", started.elapsed()));
-    let started = Instant::now();
-    pipeline::sample_conservatism(prepared, &mut solutions);
-    timings.push(("conservatism sampling", started.elapsed()));
-    let mut programs = Vec::with_capacity(solutions.len());
-    for solved in &solutions {
-        match solved {
-            Ok(s) => programs.push(&s.program),
-            Err(e) => {
-                report.print([e]);
-                return EXIT_LMI;
-            }
-        }
-    }
-    verdicts(&solutions);
-    // A robot whose LMIs gave no gains (infeasible, solver failure) is
-    // simulated without the synchronising term (Ks = 0) and flagged in every
-    // output; the run still exits with EXIT_LMI.
-    let gains = pipeline::gains_or_zero(prepared, &solutions);
-
-    let started = Instant::now();
     let mut staging = match target.stage_folder() {
         Ok(s) => s,
         Err(e) => return report.fail(&e),
@@ -129,36 +106,118 @@ pub fn run(
     } else {
         None
     };
+    // The solve and the conservatism figure, timed, then the verdicts; an
+    // LMI error is printed and is the exit code.
+    let solve_stage = |timings: &mut Vec<(&str, std::time::Duration)>| {
+        let started = Instant::now();
+        let mut solutions = pipeline::solve_lmis(prepared);
+        timings.push(("solve and certify", started.elapsed()));
+        let started = Instant::now();
+        pipeline::sample_conservatism(prepared, &mut solutions);
+        timings.push(("conservatism sampling", started.elapsed()));
+        if let Some(Err(e)) = solutions.iter().find(|s| s.is_err()) {
+            report.print([e]);
+            return Err(EXIT_LMI);
+        }
+        verdicts(&solutions);
+        Ok(solutions)
+    };
     // Up to report::LARGE_FLEET robots, the LMI files (lmi.txt, lmi.json,
     // the SDPA files) depend on the programs alone: a second thread renders
-    // and writes them while the simulation runs, which leaves a core idle
-    // for much of its time (the CSV is written from one thread).
+    // and writes them while the simulation runs. Its loops then run side by
+    // side when the CSV allows (output::loops_side_by_side): the
+    // tracking-only loop, which needs no gains, starts beside the solve.
     let summarised = prepared.scenario.robots.len() > report::LARGE_FLEET;
-    let (staged, programs_ref) = (&mut staging, &programs);
-    let (simulated, early) = std::thread::scope(|scope| {
-        let early = (!summarised).then(|| {
-            scope.spawn(move || {
-                let rendering = Instant::now();
-                let files: Vec<(String, Vec<u8>)> = report::program_files(programs_ref)
-                    .into_iter()
-                    .map(|f| (f.name, f.contents))
-                    .collect();
-                (staged.write_all(&files, Vec::new()), rendering.elapsed())
+    let render_programs = |programs: &[&lmi::LmiProgram]| {
+        let rendering = Instant::now();
+        let files: Vec<(String, Vec<u8>)> = report::program_files(programs)
+            .into_iter()
+            .map(|f| (f.name, f.contents))
+            .collect();
+        (files, rendering.elapsed())
+    };
+    let solved = std::sync::OnceLock::new();
+    let (simulated, early) = if !summarised
+        && output::loops_side_by_side(prepared, every, write_csv)
+    {
+        let staged = &mut staging;
+        let beside = std::thread::scope(|scope| {
+            let simulated = output::run_simulation_beside(
+                prepared,
+                every,
+                csv.as_mut().map(|f| f as &mut (dyn std::io::Write + Send)),
+                quiet,
+                || {
+                    let solutions = solved.get_or_init(|| solve_stage(&mut timings));
+                    let solutions = solutions.as_ref().map_err(|code| *code)?;
+                    let programs: Vec<&lmi::LmiProgram> =
+                        solutions.iter().flatten().map(|s| &s.program).collect();
+                    let early = scope.spawn(move || {
+                        let (files, elapsed) = render_programs(&programs);
+                        (staged.write_all(&files, Vec::new()), elapsed)
+                    });
+                    let gains = pipeline::gains_or_zero(prepared, solutions);
+                    Ok((gains, (early, Instant::now())))
+                },
+            );
+            simulated.map(|(simulated, (early, started))| {
+                let early = early
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                (simulated, early, started)
             })
         });
-        let simulated = output::run_simulation(
-            prepared,
-            &gains,
-            every,
-            csv.as_mut().map(|f| f as &mut (dyn std::io::Write + Send)),
-            true,
-            quiet,
-        );
-        // A panic of the renderer is the process's internal error, as it
-        // would be on this thread.
-        let early = early.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        match beside {
+            Ok((simulated, early, started)) => {
+                // From the gains on (the tracking-only loop began beside the
+                // solve).
+                timings.push(("simulate", started.elapsed()));
+                (simulated, Some(early))
+            }
+            Err(code) => return code,
+        }
+    } else {
+        let solutions = match solved.get_or_init(|| solve_stage(&mut timings)) {
+            Ok(s) => s,
+            Err(code) => return *code,
+        };
+        let programs: Vec<&lmi::LmiProgram> =
+            solutions.iter().flatten().map(|s| &s.program).collect();
+        // A robot whose LMIs gave no gains (infeasible, solver failure) is
+        // simulated without the synchronising term (Ks = 0) and flagged in
+        // every output; the run still exits with EXIT_LMI.
+        let gains = pipeline::gains_or_zero(prepared, solutions);
+        let started = Instant::now();
+        let (staged, programs_ref) = (&mut staging, &programs);
+        let (simulated, early) = std::thread::scope(|scope| {
+            let early = (!summarised).then(|| {
+                scope.spawn(move || {
+                    let (files, elapsed) = render_programs(programs_ref);
+                    (staged.write_all(&files, Vec::new()), elapsed)
+                })
+            });
+            let simulated = output::run_simulation(
+                prepared,
+                &gains,
+                every,
+                csv.as_mut().map(|f| f as &mut (dyn std::io::Write + Send)),
+                true,
+                quiet,
+            );
+            // A panic of the renderer is the process's internal error, as it
+            // would be on this thread.
+            let early = early.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            (simulated, early)
+        });
+        timings.push(("simulate", started.elapsed()));
         (simulated, early)
-    });
+    };
+    let Some(Ok(solutions)) = solved.get() else {
+        return report.fail(&super::error::CliError::Internal {
+            message: "the solve did not run".to_owned(),
+        });
+    };
+    let programs: Vec<&lmi::LmiProgram> = solutions.iter().flatten().map(|s| &s.program).collect();
     let (comparison, figures) = match simulated {
         Ok((c, figures)) => (c, figures),
         Err(error) => {
@@ -169,7 +228,6 @@ pub fn run(
             return EXIT_SIMULATION;
         }
     };
-    timings.push(("simulate", started.elapsed()));
     if let Some((written, elapsed)) = early {
         if let Err(e) = written {
             return report.fail(&e);
@@ -179,9 +237,9 @@ pub fn run(
     }
 
     let started = Instant::now();
-    let mut run_report = report::Report::new(prepared, file, &solutions, comparison, every);
+    let mut run_report = report::Report::new(prepared, file, solutions, comparison, every);
     run_report.trajectories_written = write_csv;
-    run_report.explain(&pipeline::verdicts(prepared, &solutions), report.sources);
+    run_report.explain(&pipeline::verdicts(prepared, solutions), report.sources);
     let (svg, runs) = figures.map_or_else(Default::default, |f| (f.svg, f.runs));
     let runs: Vec<&syncc::simulate::Trajectory> = runs.iter().collect();
     let rendered = if summarised {
