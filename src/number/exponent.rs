@@ -357,8 +357,9 @@ mod tests {
         random_values(1_000_000, 1);
     }
 
-    /// The long form of the property (200 million values, about a minute
-    /// in release): `cargo test --release --lib number::exponent -- --ignored`.
+    /// The long form of the property (200 million values, 1.2 billion
+    /// comparisons, minutes in release):
+    /// `cargo test --release --lib number::exponent -- --ignored`.
     #[test]
     #[ignore]
     fn matches_std_on_two_hundred_million_random_values() {
