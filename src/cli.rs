@@ -412,19 +412,35 @@ pub fn main() -> ExitCode {
         .and_then(|c| c.parse().ok())
         .unwrap_or(100);
     let options = RenderOptions { width, color };
-    ExitCode::from(guarded(move || dispatch(cli.command, options), options))
+    // `run` uses the thread pool from its model checks on: this thread,
+    // idle while the job runs, starts it beside the load and the check.
+    let warm_pool = matches!(cli.command, Command::Run { .. });
+    ExitCode::from(guarded(
+        move || dispatch(cli.command, options),
+        options,
+        warm_pool,
+    ))
 }
 
 /// Runs `job` on a thread with [`WORKER_STACK`] — or on this thread where
 /// none can be had (a tight address-space limit) — and turns a panic into
-/// `sync::cli::internal`, exit [`EXIT_INTERNAL`].
-fn guarded<F: FnOnce() -> u8 + Send + 'static>(job: F, options: RenderOptions) -> u8 {
+/// `sync::cli::internal`, exit [`EXIT_INTERNAL`]. With `warm_pool`, this
+/// thread starts rayon's global pool while the job begins.
+fn guarded<F: FnOnce() -> u8 + Send + 'static>(
+    job: F,
+    options: RenderOptions,
+    warm_pool: bool,
+) -> u8 {
     let slot = std::sync::Arc::new(std::sync::Mutex::new(Some(job)));
     let for_worker = std::sync::Arc::clone(&slot);
     let worker = std::thread::Builder::new()
         .name("syncc".to_owned())
         .stack_size(WORKER_STACK)
         .spawn(move || take(&for_worker).map(|job| job()));
+    if warm_pool && worker.is_ok() {
+        // The global pool starts on first use; the count is not needed.
+        let _ = rayon::current_num_threads();
+    }
     match worker {
         Ok(handle) => match handle.join() {
             Ok(Some(code)) => code,

@@ -56,8 +56,13 @@ pub fn check_models(
             problems.extend(models::check_skew_symmetry(sym, model, first_user));
         }
     }
-    problems.extend(models::check_signals(scenario));
-    let shared = shared_inertia_checks(scenario, &symbolic, options);
+    // The reference's and disturbances' samples (one thread) beside the
+    // vertex sets and inertia checks (the others).
+    let (signals, shared) = rayon::join(
+        || models::check_signals(scenario),
+        || shared_inertia_checks(scenario, &symbolic, options),
+    );
+    problems.extend(signals);
     let mut polytopes = Vec::with_capacity(scenario.robots.len());
     let mut unbuilt = Vec::new();
     for (robot, class) in scenario.robots.iter().zip(&shared.class_of) {

@@ -44,7 +44,7 @@ fn auto_colour_needs_a_terminal() {
 
 #[test]
 fn the_worker_returns_its_exit_code() {
-    assert_eq!(guarded(|| 3, PLAIN), 3);
+    assert_eq!(guarded(|| 3, PLAIN, false), 3);
 }
 
 #[test]
@@ -52,7 +52,7 @@ fn a_panic_in_the_worker_or_its_threads_is_an_internal_error() {
     panic::install();
     let before = panic::count();
     assert_eq!(
-        guarded(|| panic!("boom in the worker"), PLAIN),
+        guarded(|| panic!("boom in the worker"), PLAIN, false),
         EXIT_INTERNAL
     );
     let nested = || {
@@ -61,7 +61,7 @@ fn a_panic_in_the_worker_or_its_threads_is_an_internal_error() {
             .join()
             .unwrap_or_else(|e| std::panic::resume_unwind(e))
     };
-    assert_eq!(guarded(nested, PLAIN), EXIT_INTERNAL);
+    assert_eq!(guarded(nested, PLAIN, false), EXIT_INTERNAL);
     assert!(panic::count() >= before + 2);
     let text = error::render(&panic::internal_error(), PLAIN);
     assert!(text.contains("sync::cli::internal"), "{text}");
