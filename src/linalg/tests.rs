@@ -235,3 +235,46 @@ fn every_proof_agrees_with_the_eigenvalues() {
     }
     assert!(proved > 0, "some edge cases are provable");
 }
+
+#[test]
+fn fixed_order_proofs_are_bit_identical_to_the_general_path() {
+    // orders 1 to 8 take the fixed-size copy of the test: on random
+    // non-symmetric matrices with bounds around the smallest eigenvalue
+    // (proved and refused alike), a radius or none, it gives the general
+    // path's verdict and bound bit for bit
+    let mut rng = ChaCha8Rng::seed_from_u64(0xf1ed);
+    let (mut proved, mut refused) = (0, 0);
+    for _ in 0..2000 {
+        let n = rng.gen_range(1..=8);
+        let b = DMatrix::from_fn(n, n, |_, _| rng.gen_range(-1.0..1.0));
+        let m = &b * b.transpose() + DMatrix::from_fn(n, n, |_, _| rng.gen_range(-1e-3..1e-3));
+        let lmin = symmetric_eigenvalues(&m).unwrap().min().unwrap();
+        let bound = match rng.gen_range(0..3) {
+            0 => 0.0,
+            1 => lmin * (1.0 + rng.gen_range(-1e-9..1e-9)),
+            _ => lmin - rng.gen_range(0.0..1.0),
+        };
+        let radius = if rng.gen_bool(0.5) {
+            0.0
+        } else {
+            rng.gen_range(0.0..1e-3)
+        };
+        let fixed = verify_lower_bound(&m, bound, radius);
+        let general = verified::verify_general(m.as_slice(), n, bound, radius);
+        assert_eq!(fixed.proved, general.proved, "n = {n}, bound {bound}");
+        assert_eq!(
+            fixed.rounding_bound.to_bits(),
+            general.rounding_bound.to_bits(),
+            "n = {n}, bound {bound}"
+        );
+        if fixed.proved {
+            proved += 1;
+        } else {
+            refused += 1;
+        }
+    }
+    assert!(
+        proved > 100 && refused > 100,
+        "{proved} proved, {refused} refused"
+    );
+}

@@ -81,7 +81,7 @@ pub fn verify_lower_bound(m: &DMatrix<f64>, bound: f64, radius: f64) -> Verifica
         || !bound.is_finite()
         || !radius.is_finite()
         || radius < 0.0
-        || m.iter().any(|x| !x.is_finite())
+        || m.as_slice().iter().any(|x| !x.is_finite())
     {
         return REFUSED;
     }
@@ -89,31 +89,63 @@ pub fn verify_lower_bound(m: &DMatrix<f64>, bound: f64, radius: f64) -> Verifica
         // no eigenvalue to show anything
         return REFUSED;
     }
-    // S = fl((m + m')/2), column-major in `work`: on the stack up to order
-    // SMALL_ORDER (an inertia sampled thousands of times per robot, most
-    // LMI instances), on the heap above; the same arithmetic in the same
-    // order either way.
-    let mut stack = [0.0f64; SMALL_ORDER * SMALL_ORDER];
-    let mut heap = Vec::new();
-    let work: &mut [f64] = if n <= SMALL_ORDER {
-        &mut stack[..n * n]
-    } else {
-        heap.resize(n * n, 0.0);
-        &mut heap
-    };
-    for j in 0..n {
-        for i in 0..n {
-            work[i + j * n] = (m[(i, j)] + m[(j, i)]) * 0.5;
-        }
+    // The matrix from order 1 to SMALL_ORDER (an inertia sampled thousands
+    // of times per robot, most LMI instances) takes a copy of the same code
+    // with the order a constant, so its loops unroll and its work area is
+    // an array on the stack; a larger one the general path on the heap.
+    // Both do the same arithmetic in the same order: the same verdicts and
+    // bounds, bit for bit.
+    macro_rules! fixed {
+        ($($order:literal)*) => {
+            match n {
+                $($order => return verify_fixed::<$order>(m.as_slice(), bound, radius),)*
+                _ => {}
+            }
+        };
     }
-    shifted_cholesky(work, n, bound, radius)
+    fixed!(1 2 3 4 5 6 7 8);
+    verify_general(m.as_slice(), n, bound, radius)
 }
 
-/// The order up to which [`verify_lower_bound`] works on the stack.
+/// The order up to which [`verify_lower_bound`] takes [`verify_fixed`].
 const SMALL_ORDER: usize = 8;
+
+/// [`verify_lower_bound`] of the column-major `N x N` matrix `m` (checked
+/// square and finite), with its work area on the stack.
+#[inline(never)]
+fn verify_fixed<const N: usize>(m: &[f64], bound: f64, radius: f64) -> Verification {
+    const { assert!(N <= SMALL_ORDER) };
+    let mut work = [[0.0f64; N]; N];
+    let work = work.as_flattened_mut();
+    symmetric_part_into(m, N, work);
+    shifted_cholesky(work, N, bound, radius)
+}
+
+/// [`verify_lower_bound`] of the column-major `n x n` matrix `m` (checked
+/// square and finite) of any order, with its work area on the heap; the
+/// reference [`verify_fixed`] must match bit for bit (the tests compare
+/// them).
+pub(super) fn verify_general(m: &[f64], n: usize, bound: f64, radius: f64) -> Verification {
+    let mut work = vec![0.0; n * n];
+    symmetric_part_into(m, n, &mut work);
+    shifted_cholesky(&mut work, n, bound, radius)
+}
+
+/// `S = fl((m + m')/2)` of the column-major `n x n` matrix `m`, written
+/// column-major to `work`.
+#[inline(always)]
+fn symmetric_part_into(m: &[f64], n: usize, work: &mut [f64]) {
+    let (m, work) = (&m[..n * n], &mut work[..n * n]);
+    for j in 0..n {
+        for i in 0..n {
+            work[i + j * n] = (m[i + j * n] + m[j + i * n]) * 0.5;
+        }
+    }
+}
 
 /// The rest of [`verify_lower_bound`] on `s = fl((m + m')/2)`, stored
 /// column-major in `s` (`n x n`, overwritten by the factorisation).
+#[inline(always)]
 fn shifted_cholesky(s: &mut [f64], n: usize, bound: f64, radius: f64) -> Verification {
     // Each entry of S is one rounding of the sum (the halving is exact
     // unless it underflows, covered by eta), so |S - A| <= u |S| + eta
@@ -124,17 +156,24 @@ fn shifted_cholesky(s: &mut [f64], n: usize, bound: f64, radius: f64) -> Verific
         2,
     );
     // Rump's constant from the diagonal of the factorised matrix, which is
-    // at most S_ii - bound (subtracting the rest of the shift only lowers it)
-    let diagonal = |i: usize| (s[i + i * n] - bound).next_up();
-    if (0..n).any(|i| diagonal(i) <= 0.0) {
-        // a diagonal entry at most the bound: lambda_min <= a_ii <= bound
-        return Verification {
-            proved: false,
-            rounding_bound: sym_radius,
-        };
+    // at most S_ii - bound (subtracting the rest of the shift only lowers
+    // it); each term of the trace is positive, so the sum's first step is
+    // exact whatever the sign of the zero it starts from.
+    let mut diagonal_sum = 0.0;
+    let mut max_diagonal = 0.0f64;
+    for i in 0..n {
+        let diagonal = (s[i + i * n] - bound).next_up();
+        if diagonal <= 0.0 {
+            // a diagonal entry at most the bound: lambda_min <= a_ii <= bound
+            return Verification {
+                proved: false,
+                rounding_bound: sym_radius,
+            };
+        }
+        diagonal_sum += diagonal;
+        max_diagonal = max_diagonal.max(diagonal);
     }
-    let trace = up((0..n).map(diagonal).sum::<f64>(), n);
-    let max_diagonal = (0..n).map(diagonal).fold(0.0, f64::max);
+    let trace = up(diagonal_sum, n);
     let alpha = up((n as f64 + 2.0) * UNIT_ROUNDOFF, 1);
     let underflow = up(6.0 * n as f64 * (2.0 * n as f64 + max_diagonal) * ETA, 3);
     let rump = up(alpha * trace + underflow, 2);
@@ -160,6 +199,7 @@ fn shifted_cholesky(s: &mut [f64], n: usize, bound: f64, radius: f64) -> Verific
 /// `n x n` matrix `a`: true when it runs to completion with every pivot
 /// positive and finite. The error analysis of Rump's theorem holds for any
 /// order of the sums.
+#[inline(always)]
 fn cholesky_succeeds(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         for i in 0..j {

@@ -160,6 +160,19 @@ pub fn check_positive_definite(
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let pi = std::f64::consts::PI;
     let mut x = vec![0.0; inputs.len()];
+    // each joint's sampling range, and where output `k` (row-major) goes in
+    // the column-major `m`: the same for every sample
+    let joint_ranges: Vec<crate::symbolic::Interval> = (0..n)
+        .map(|k| {
+            ubox.joint_limits
+                .get(k)
+                .copied()
+                .flatten()
+                .filter(|l| l.is_bounded())
+                .unwrap_or(crate::symbolic::Interval::new(-pi, pi))
+        })
+        .collect();
+    let column_major: Vec<usize> = (0..n * n).map(|k| k / n + (k % n) * n).collect();
     for _ in 0..opts.samples {
         for (i, p) in ubox.params.iter().enumerate() {
             x[i] = match *p {
@@ -172,23 +185,17 @@ pub fn check_positive_definite(
                 },
             };
         }
-        for k in 0..n {
-            let lim = ubox
-                .joint_limits
-                .get(k)
-                .copied()
-                .flatten()
-                .filter(|l| l.is_bounded())
-                .unwrap_or(crate::symbolic::Interval::new(-pi, pi));
-            x[np + k] = if lim.width() > 0.0 {
+        for (xk, lim) in x[np..].iter_mut().zip(&joint_ranges) {
+            *xk = if lim.width() > 0.0 {
                 rng.gen_range(lim.lo..=lim.hi)
             } else {
                 lim.lo
             };
         }
         tape.eval(&x, &mut scratch, &mut out)?;
-        for (k, v) in out.iter().enumerate() {
-            m[(k / n, k % n)] = *v;
+        let entries = m.as_mut_slice();
+        for (&at, v) in column_major.iter().zip(&out) {
+            entries[at] = *v;
         }
         // a sampled point is evaluated by its tape: not proved positive
         // definite there (radius 0, the matrix as computed) is a
