@@ -221,26 +221,40 @@ pub fn prepare(
         checked.unbuilt.extend(checked.warnings);
         return Err(checked.unbuilt);
     }
+    // Each robot's input is a pure function of the robot, its degree and
+    // its vertex set: built in parallel, gathered in robot order.
+    let built: Vec<Result<RobotLmiInput, ModelError>> = scenario
+        .robots
+        .par_iter()
+        .zip(&checked.polytopes)
+        .enumerate()
+        .map(|(i, (robot, polytope))| {
+            let degree = scenario.graph.degree(i);
+            if robot.controller.uncertainty != ir::Uncertainty::Structure {
+                return Ok(models::lmi_input(robot, degree, polytope));
+            }
+            models::structural_floor(&scenario.models[robot.model], robot)
+                .map(|floor| {
+                    models::structure_input(
+                        robot,
+                        degree,
+                        &floor,
+                        "`uncertainty = structure`".to_owned(),
+                    )
+                })
+                .map_err(|why| ModelError::NoStructuralFloor {
+                    span: robot.span,
+                    robot: robot.name.clone(),
+                    why,
+                })
+        })
+        .collect();
     let mut inputs = Vec::with_capacity(scenario.robots.len());
     let mut problems = Vec::new();
-    for (i, (robot, polytope)) in scenario.robots.iter().zip(&checked.polytopes).enumerate() {
-        let degree = scenario.graph.degree(i);
-        if robot.controller.uncertainty != ir::Uncertainty::Structure {
-            inputs.push(models::lmi_input(robot, degree, polytope));
-            continue;
-        }
-        match models::structural_floor(&scenario.models[robot.model], robot) {
-            Ok(floor) => inputs.push(models::structure_input(
-                robot,
-                degree,
-                &floor,
-                "`uncertainty = structure`".to_owned(),
-            )),
-            Err(why) => problems.push(ModelError::NoStructuralFloor {
-                span: robot.span,
-                robot: robot.name.clone(),
-                why,
-            }),
+    for input in built {
+        match input {
+            Ok(input) => inputs.push(input),
+            Err(problem) => problems.push(problem),
         }
     }
     if !problems.is_empty() {

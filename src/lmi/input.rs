@@ -333,8 +333,14 @@ impl RobotLmiInput {
     /// excluded): robots with equal keys are solved once. It extends
     /// [`RobotLmiInput::stage1_key`] with the data of stage 2.
     pub fn cache_key(&self) -> String {
+        self.cache_key_from(self.stage1_key())
+    }
+
+    /// [`RobotLmiInput::cache_key`] from this input's
+    /// [`RobotLmiInput::stage1_key`] `s` (for a caller that needs both and
+    /// builds the stage-1 key once).
+    pub fn cache_key_from(&self, mut s: String) -> String {
         use std::fmt::Write;
-        let mut s = self.stage1_key();
         let _ = write!(
             s,
             "obj={};deg={};gc={:016x};",

@@ -656,14 +656,20 @@ pub fn problem_classes(inputs: &[RobotLmiInput]) -> Vec<Vec<usize>> {
 /// in parallel. Results in input order, each with its own name (in the
 /// solution and in the programs).
 pub fn solve_all(inputs: &[RobotLmiInput], opts: SolveOptions) -> Vec<Result<Solved, LmiError>> {
-    let valid: Vec<Result<(), LmiError>> = inputs.iter().map(admit).collect();
+    // Admission and both keys of every robot in parallel (pure functions
+    // of each input, collected in robot order), the classes in robot order.
+    let valid: Vec<Result<(), LmiError>> = inputs.par_iter().map(admit).collect();
     let key = |i: usize, key: String| shared_key(&valid, i, key);
-    let (first1, slots1) = distinct(
-        inputs
-            .iter()
-            .enumerate()
-            .map(|(i, input)| key(i, input.stage1_key())),
-    );
+    let (stage1_keys, cache_keys): (Vec<String>, Vec<String>) = inputs
+        .par_iter()
+        .enumerate()
+        .map(|(i, input)| {
+            let stage1 = input.stage1_key();
+            let whole = input.cache_key_from(stage1.clone());
+            (key(i, stage1), key(i, whole))
+        })
+        .unzip();
+    let (first1, slots1) = distinct(stage1_keys.into_iter());
     let stage1: Vec<Arc<Result<Stage1Result, LmiError>>> = first1
         .par_iter()
         .map(|&i| {
@@ -673,12 +679,7 @@ pub fn solve_all(inputs: &[RobotLmiInput], opts: SolveOptions) -> Vec<Result<Sol
             })
         })
         .collect();
-    let (first, slots) = distinct(
-        inputs
-            .iter()
-            .enumerate()
-            .map(|(i, input)| key(i, input.cache_key())),
-    );
+    let (first, slots) = distinct(cache_keys.into_iter());
     // Each result is moved to its last user and cloned for the others
     // (`Arc::try_unwrap`), so that a fleet of distinct problems holds one
     // copy of each program, not three.
