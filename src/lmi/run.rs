@@ -635,13 +635,15 @@ fn shared_key(valid: &[Result<(), LmiError>], i: usize, key: String) -> String {
 /// uncertainty box, controller settings and degree (the same
 /// [`RobotLmiInput::cache_key`]), and get the same solution.
 pub fn problem_classes(inputs: &[RobotLmiInput]) -> Vec<Vec<usize>> {
-    let valid: Vec<Result<(), LmiError>> = inputs.iter().map(admit).collect();
-    let (first, slots) = distinct(
-        inputs
-            .iter()
-            .enumerate()
-            .map(|(i, input)| shared_key(&valid, i, input.cache_key())),
-    );
+    // admission and keys in parallel, the classes in robot order (as in
+    // `solve_all`)
+    let valid: Vec<Result<(), LmiError>> = inputs.par_iter().map(admit).collect();
+    let keys: Vec<String> = inputs
+        .par_iter()
+        .enumerate()
+        .map(|(i, input)| shared_key(&valid, i, input.cache_key()))
+        .collect();
+    let (first, slots) = distinct(keys.into_iter());
     let mut classes = vec![Vec::new(); first.len()];
     for (i, slot) in slots.into_iter().enumerate() {
         classes[slot].push(i);
