@@ -28,7 +28,10 @@ pub use signals::{check_signals, MAX_SIGNAL_SAMPLES};
 use crate::ir::{self, ExprNode, Func};
 use crate::lmi::{RobotLmiInput, VertexInput};
 use crate::polytope::{self, ParamRange, Polytope, PolytopeOptions, UncertaintyBox};
-use crate::simulate::{self, AbcMut, Disturbance, Manipulator, Network, Reference, RobotSpec};
+use crate::simulate::{
+    self, AbcMut, Disturbance, Lane, LaneWorkspace, Manipulator, Network, Reference, RobotSpec,
+    LANES,
+};
 use crate::symbolic::{self, ExprId, ExprPool, Interval, SharedPrograms, SymMatrix, Tape, Var};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
@@ -1044,6 +1047,19 @@ impl AbcOrder {
         self.write(regs, out);
     }
 
+    /// [`AbcOrder::write`] from a lane register file into a lane slab
+    /// `out` of A, B (column-major), C: the same copy per lane, NaN in the
+    /// same cases.
+    fn write_lanes(&self, regs: &[Lane], out: &mut [Lane]) {
+        if regs.len() >= self.end && out.len() == self.registers.len() && !out.is_empty() {
+            for (v, &r) in out.iter_mut().zip(&self.registers) {
+                *v = regs[r as usize];
+            }
+        } else {
+            out.fill([f64::NAN; LANES]);
+        }
+    }
+
     /// Copies the outputs from `regs` into `out`; with outputs of another
     /// shape, buffers of another shape or a register file too short for
     /// them, the values are NaN (which the simulator reports as a
@@ -1157,6 +1173,42 @@ impl simulate::ManipulatorPair for CompiledPair {
         self.run(workspace, q, dq);
         self.order(false).write(&workspace.values, plant);
         self.order(true).write(&workspace.values, model);
+    }
+
+    /// The identity of the shared program: pairs running one program
+    /// ([`SharedPrograms`]) have their outputs in the same registers, so
+    /// also one [`AbcOrder`] each for the plant and the model.
+    fn lane_class(&self) -> Option<usize> {
+        Some(self.tape.program_identity())
+    }
+
+    /// The members' register files interleaved (register `r` of lane `l`
+    /// is `members[l]`'s register `r`, its constants included).
+    fn lane_workspace(&self, members: [&simulate::Workspace; LANES]) -> LaneWorkspace {
+        let len = members.iter().map(|m| m.values.len()).min().unwrap_or(0);
+        LaneWorkspace {
+            values: (0..len)
+                .map(|r| std::array::from_fn(|l| members[l].values[r]))
+                .collect(),
+        }
+    }
+
+    /// The tape run once over the lanes ([`Tape::run_lanes_in`]), the
+    /// outputs copied per lane as [`AbcOrder::write`] does; on failure (a
+    /// work area of another program) every output is NaN.
+    fn eval_lanes_with(&self, workspace: &mut LaneWorkspace, inputs: &[Lane], out: &mut [Lane]) {
+        let regs = &mut workspace.values;
+        let n = 2 * self.joints;
+        let ran = regs.len() >= n && inputs.len() >= n && {
+            regs[..n].copy_from_slice(&inputs[..n]);
+            self.tape.run_lanes_in(regs).is_ok()
+        };
+        if !ran {
+            regs.fill([f64::NAN; LANES]);
+        }
+        let (plant, model) = out.split_at_mut(out.len() / 2);
+        self.order(false).write_lanes(regs, plant);
+        self.order(true).write_lanes(regs, model);
     }
 }
 

@@ -37,7 +37,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 pub use metrics::{
     NetworkMetrics, PairMetrics, RobotMetrics, RunMetrics, MAX_DISAGREEMENT_SAMPLES,
 };
-pub use model::{AbcMut, FreePlant, Manipulator, ManipulatorPair, Workspace};
+pub use model::{
+    AbcMut, FreePlant, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES,
+};
 pub use network::{ClosedLoop, Controller, Network, RobotSpec, PARALLEL_MIN_ROBOTS};
 pub use ode::{Dp5, Dp5Options, OdeSystem, Rk4};
 pub use plot::plot_svg;

@@ -58,6 +58,81 @@ pub fn cholesky_solve(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
     true
 }
 
+/// [`cholesky_solve`] of `L` systems at once, lane `l` of every entry
+/// being system `l` (`a` column-major `n x n`, `b` of `n`): each lane gets
+/// exactly the operations of [`cholesky_solve`], in its order, so a lane
+/// whose flag is `true` holds the same solution bit for bit; a lane whose
+/// flag is `false` is one for which [`cholesky_solve`] returns `false`,
+/// its values unspecified. The lanes' divisions and square roots are
+/// independent, so the processor overlaps them.
+#[inline(always)]
+pub fn cholesky_solve_lanes<const L: usize>(
+    n: usize,
+    a: &mut [[f64; L]],
+    b: &mut [[f64; L]],
+) -> [bool; L] {
+    let (a, b) = (&mut a[..n * n], &mut b[..n]);
+    let mut ok = [true; L];
+    for j in 0..n {
+        let mut s = a[j * n + j];
+        for k in 0..j {
+            let v = a[k * n + j];
+            for l in 0..L {
+                s[l] -= v[l] * v[l];
+            }
+        }
+        for l in 0..L {
+            ok[l] &= s[l].is_finite() && s[l] > 0.0;
+        }
+        let d = s.map(f64::sqrt);
+        a[j * n + j] = d;
+        for i in (j + 1)..n {
+            let mut s = a[j * n + i];
+            for k in 0..j {
+                let (x, y) = (a[k * n + i], a[k * n + j]);
+                for l in 0..L {
+                    s[l] -= x[l] * y[l];
+                }
+            }
+            for l in 0..L {
+                s[l] /= d[l];
+            }
+            a[j * n + i] = s;
+        }
+    }
+    // Forward substitution L y = b.
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            let (x, y) = (a[k * n + i], b[k]);
+            for l in 0..L {
+                s[l] -= x[l] * y[l];
+            }
+        }
+        let d = a[i * n + i];
+        for l in 0..L {
+            s[l] /= d[l];
+        }
+        b[i] = s;
+    }
+    // Back substitution L' x = y.
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            let (x, y) = (a[i * n + k], b[k]);
+            for l in 0..L {
+                s[l] -= x[l] * y[l];
+            }
+        }
+        let d = a[i * n + i];
+        for l in 0..L {
+            s[l] /= d[l];
+        }
+        b[i] = s;
+    }
+    ok
+}
+
 /// `y += alpha * m * x` for a column-major `n x n` slice `m`, column by
 /// column: `y_i += m_ij (alpha x_j)` for j = 0, 1, ... (the order of
 /// [`gemv`] with `beta = 1`). Inlined, like [`cholesky_solve`].
@@ -119,6 +194,37 @@ mod tests {
         gemv(&mut z, -1.0, &m, &x, 0.5);
         let want = DVector::from_vec(vec![0.5, 1.0]) - &m * &x;
         assert!((z - want).norm() < 1e-14);
+    }
+
+    #[test]
+    fn lanes_solve_bit_for_bit_as_one_system_each() {
+        let systems: [([f64; 9], [f64; 3]); 3] = [
+            (
+                [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0],
+                [1.0, -2.0, 0.5],
+            ),
+            (
+                [2.3, -0.7, 0.1, -0.7, 1.9, 0.4, 0.1, 0.4, 0.9],
+                [0.3, 0.7, -1.1],
+            ),
+            (
+                [1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+            ),
+        ];
+        let mut a: Vec<[f64; 3]> = (0..9).map(|k| systems.map(|s| s.0[k])).collect();
+        let mut b: Vec<[f64; 3]> = (0..3).map(|k| systems.map(|s| s.1[k])).collect();
+        let ok = cholesky_solve_lanes(3, &mut a, &mut b);
+        for (l, (a0, b0)) in systems.iter().enumerate() {
+            let (mut a1, mut b1) = (*a0, *b0);
+            assert_eq!(ok[l], cholesky_solve(3, &mut a1, &mut b1));
+            if ok[l] {
+                for k in 0..3 {
+                    assert_eq!(b[k][l].to_bits(), b1[k].to_bits());
+                }
+            }
+        }
+        assert_eq!(ok, [true, true, false]);
     }
 
     #[test]

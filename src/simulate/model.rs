@@ -76,6 +76,22 @@ pub struct AbcMut<'a> {
     pub c: &'a mut [f64],
 }
 
+/// How many robots of one lane class the closed loop evaluates at once
+/// ([`ManipulatorPair::eval_lanes_with`]).
+pub const LANES: usize = 4;
+
+/// One value per lane.
+pub type Lane = [f64; LANES];
+
+/// The work area of one lane evaluation ([`ManipulatorPair::eval_lanes_with`])
+/// of [`LANES`] pairs: made once by [`ManipulatorPair::lane_workspace`],
+/// owned by the caller; its meaning is the model's.
+#[derive(Debug, Clone, Default)]
+pub struct LaneWorkspace {
+    /// The model's scratch values, one per lane.
+    pub values: Vec<Lane>,
+}
+
 /// A robot's true plant and identified model evaluated together at the
 /// same state, so that what does not depend on the parameters (the
 /// trigonometry of the joint angles, and any other parameter-free
@@ -97,6 +113,29 @@ pub trait ManipulatorPair: Send + Sync {
         plant: AbcMut<'_>,
         model: AbcMut<'_>,
     );
+    /// Pairs of one lane class (`Some`, equal) can be evaluated
+    /// [`LANES`] at a time by [`ManipulatorPair::eval_lanes_with`] of any
+    /// of them; `None` (the default): no lane evaluation.
+    fn lane_class(&self) -> Option<usize> {
+        None
+    }
+    /// A work area for [`ManipulatorPair::eval_lanes_with`] of the pairs
+    /// whose work areas ([`ManipulatorPair::workspace`]) are `members`,
+    /// lane `l` being `members[l]`'s pair (all of this pair's lane class).
+    fn lane_workspace(&self, members: [&Workspace; LANES]) -> LaneWorkspace {
+        let _ = members;
+        LaneWorkspace::default()
+    }
+    /// Evaluates the pairs of a [`ManipulatorPair::lane_workspace`] at
+    /// once: `inputs` are `q` (n) then `dq` (n), a value per lane, and
+    /// `out` receives per lane the plant's A, B (column-major), C, then
+    /// the model's. Lane `l` must get exactly the values of
+    /// [`ManipulatorPair::eval_pair_with`] of its pair; must not allocate.
+    /// The default (for pairs without a lane class) writes NaN.
+    fn eval_lanes_with(&self, workspace: &mut LaneWorkspace, inputs: &[Lane], out: &mut [Lane]) {
+        let _ = (workspace, inputs);
+        out.fill([f64::NAN; LANES]);
+    }
 }
 
 /// The unforced plant `A x'' = -B x' - C` (tau = w = 0) as an [`OdeSystem`]

@@ -14,6 +14,15 @@
 //! one fork-join and one sweep over the robots' memory per evaluation
 //! instead of two. The reference is evaluated once per distinct time (the
 //! two middle stages of an RK4 step share theirs).
+//!
+//! The robots are evaluated in blocks of [`ROBOTS_PER_BLOCK`] consecutive
+//! ones (the unit of parallel work). Within a block, robots of one lane
+//! class ([`ManipulatorPair::lane_class`], e.g. the arms of a fleet whose
+//! compiled models run one program) are evaluated [`LANES`] at a time:
+//! their models in one lane evaluation and their inertia systems in one
+//! lane solve, each lane with exactly its robot's operations (so the same
+//! values), the interpreter's dispatch shared and the lanes' divisions
+//! overlapped; such robots keep no register file of their own.
 
 use std::sync::Arc;
 
@@ -21,8 +30,8 @@ use rayon::prelude::*;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::{cholesky_solve, mat_vec_add};
-use super::model::{AbcMut, Manipulator, ManipulatorPair, Workspace};
+use super::linalg::{cholesky_solve, cholesky_solve_lanes, mat_vec_add};
+use super::model::{AbcMut, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES};
 use super::ode::OdeSystem;
 use super::signal::{Disturbance, Reference};
 use super::SimulateError;
@@ -335,7 +344,8 @@ pub(crate) struct RobotWork {
     /// [`Manipulator::eval_with`]; copied into `values`.
     separate: Option<Box<SeparateAbc>>,
     /// The work areas of the plant's and the model's evaluations (or of
-    /// their joint evaluation, [`RobotSpec::pair`]).
+    /// their joint evaluation, [`RobotSpec::pair`]; empty for a robot of
+    /// a lane chunk, whose chunk's [`LaneWork`] has it).
     plant_ws: Workspace,
     model_ws: Workspace,
     pair_ws: Workspace,
@@ -356,7 +366,9 @@ struct SeparateAbc {
 }
 
 impl RobotWork {
-    fn new(n: usize, robot: &RobotSpec) -> Self {
+    /// The work of `robot`; with `in_lanes` its models are evaluated by
+    /// its chunk's [`LaneWork`], so it gets no work area of its own for them.
+    fn new(n: usize, robot: &RobotSpec, in_lanes: bool) -> Self {
         let separate = robot.pair.is_none().then(|| {
             let v = || DVector::zeros(n);
             let m = || DMatrix::zeros(n, n);
@@ -393,10 +405,10 @@ impl RobotWork {
                 Some(_) => Workspace::default(),
                 None => robot.model.workspace(),
             },
-            pair_ws: robot
-                .pair
-                .as_ref()
-                .map_or_else(Workspace::default, |p| p.workspace()),
+            pair_ws: match &robot.pair {
+                Some(p) if !in_lanes => p.workspace(),
+                _ => Workspace::default(),
+            },
             failure: None,
         }
     }
@@ -459,8 +471,103 @@ pub(crate) fn steps_in_parallel(net: &Network) -> bool {
     net.robots.len() >= PARALLEL_MIN_ROBOTS && rayon::current_num_threads() > 1
 }
 
-/// Robots per parallel task (rayon splits no finer).
-const ROBOTS_PER_TASK: usize = 16;
+/// Robots per block: the unit of parallel work (rayon splits no finer),
+/// and the robots among which lanes of one class are formed (a block
+/// holds a few robots of each of a fleet's few programs).
+const ROBOTS_PER_BLOCK: usize = 32;
+
+/// The lanes of one block: its robots grouped by lane class, up to
+/// [`LANES`] per lane, and the robots evaluated one by one (no lane class,
+/// or alone in theirs).
+struct BlockLanes {
+    lanes: Vec<LaneWork>,
+    /// Block-local indices, ascending.
+    single: Vec<usize>,
+}
+
+impl BlockLanes {
+    /// The lanes of the block of robots `block`.
+    fn new(n: usize, block: &[RobotSpec]) -> BlockLanes {
+        let mut classes: Vec<(usize, Vec<usize>)> = Vec::new();
+        let mut single = Vec::new();
+        for (k, r) in block.iter().enumerate() {
+            match r.pair.as_ref().and_then(|p| p.lane_class()) {
+                Some(class) => match classes.iter_mut().find(|(c, _)| *c == class) {
+                    Some((_, members)) => members.push(k),
+                    None => classes.push((class, vec![k])),
+                },
+                None => single.push(k),
+            }
+        }
+        let mut lanes = Vec::new();
+        for group in classes
+            .iter()
+            .flat_map(|(_, members)| members.chunks(LANES))
+        {
+            match (group, block[group[0]].pair.as_ref()) {
+                ([_, _, ..], Some(pair)) => lanes.push(LaneWork::new(n, pair, group, block)),
+                _ => single.extend_from_slice(group),
+            }
+        }
+        single.sort_unstable();
+        BlockLanes { lanes, single }
+    }
+
+    /// Whether block-local robot `k` is evaluated in a lane.
+    fn in_lanes(&self, k: usize) -> bool {
+        self.single.binary_search(&k).is_err()
+    }
+}
+
+/// The joint work of up to [`LANES`] robots of one lane class in a block
+/// (spare lanes repeat the first robot and are discarded).
+struct LaneWork {
+    /// The robots, block-local indices (1 to [`LANES`] of them).
+    members: Vec<usize>,
+    /// The pair of the first robot (all of one lane class).
+    pair: Arc<dyn ManipulatorPair>,
+    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]).
+    models: LaneWorkspace,
+    /// The models' inputs: x then x', a value per lane.
+    inputs: Vec<Lane>,
+    /// The models' outputs: the plant's A, B, C, then the model's.
+    outputs: Vec<Lane>,
+    /// The inertia A per lane (column-major), factorised in place.
+    a: Vec<Lane>,
+    /// The right-hand side of A x'' = ..., then the solution x''.
+    rhs: Vec<Lane>,
+}
+
+impl LaneWork {
+    /// The lane work of the robots `members` of `block` (block-local
+    /// indices, at most [`LANES`], with pairs of `pair`'s lane class).
+    fn new(
+        n: usize,
+        pair: &Arc<dyn ManipulatorPair>,
+        members: &[usize],
+        block: &[RobotSpec],
+    ) -> LaneWork {
+        let files: Vec<Workspace> = members
+            .iter()
+            .map(|&k| {
+                block[k]
+                    .pair
+                    .as_ref()
+                    .map_or_else(Workspace::default, |p| p.workspace())
+            })
+            .collect();
+        let files = std::array::from_fn(|l| &files[l.min(files.len() - 1)]);
+        LaneWork {
+            members: members.to_vec(),
+            pair: Arc::clone(pair),
+            models: pair.lane_workspace(files),
+            inputs: vec![[0.0; LANES]; 2 * n],
+            outputs: vec![[0.0; LANES]; 2 * (2 * n * n + n)],
+            a: vec![[0.0; LANES]; n * n],
+            rhs: vec![[0.0; LANES]; n],
+        }
+    }
+}
 
 /// Up to this many neighbours per robot on average, a parallel evaluation
 /// is one pass in which each robot recomputes its neighbours' e (a few
@@ -474,6 +581,11 @@ pub struct ClosedLoop<'a> {
     sync: bool,
     n: usize,
     pub(crate) work: Vec<RobotWork>,
+    /// The lanes of each block of [`ROBOTS_PER_BLOCK`] robots.
+    blocks: Vec<BlockLanes>,
+    /// beta of every robot (n x n each, robot-major), read for the
+    /// neighbours' e in the one-pass evaluation.
+    betas: Vec<f64>,
     /// e of every robot, robot-major: what each robot reads of its
     /// neighbours (eq. 11).
     e_all: Vec<f64>,
@@ -495,11 +607,31 @@ impl<'a> ClosedLoop<'a> {
         let n = net.joints();
         let parallel = steps_in_parallel(net);
         let degrees: usize = net.neighbours.iter().map(Vec::len).sum();
+        let blocks: Vec<BlockLanes> = net
+            .robots
+            .chunks(ROBOTS_PER_BLOCK)
+            .map(|block| BlockLanes::new(n, block))
+            .collect();
+        let work = net
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let k = i % ROBOTS_PER_BLOCK;
+                RobotWork::new(n, r, blocks[i / ROBOTS_PER_BLOCK].in_lanes(k))
+            })
+            .collect();
         ClosedLoop {
             net,
             sync: controller == Controller::Synchronised,
             n,
-            work: net.robots.iter().map(|r| RobotWork::new(n, r)).collect(),
+            work,
+            blocks,
+            betas: net
+                .robots
+                .iter()
+                .flat_map(|r| r.beta.as_slice().iter().copied())
+                .collect(),
             e_all: vec![0.0; n * net.robots.len()],
             xr: vec![0.0; n],
             dxr: vec![0.0; n],
@@ -559,20 +691,24 @@ impl<'a> ClosedLoop<'a> {
         let reference = (&self.xr[..], &self.dxr[..], &self.ddxr[..]);
         let robots = &self.net.robots;
         let neighbours = &self.net.neighbours;
+        let betas = &self.betas[..];
         let sync = self.sync;
         if self.one_pass {
             // Errors, the neighbours' errors recomputed, the rest.
-            let step = |(i, (w, dy)): (usize, (&mut RobotWork, &mut [f64]))| {
-                let o = 2 * n * i;
-                robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
-                coupling_recomputed(w, robots, &neighbours[i], reference, y);
-                w.failure = robot_dynamics(w, &robots[i], sync, t, outputs, dy).err();
+            let step = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
+                let first = c * ROBOTS_PER_BLOCK;
+                for (k, w) in work.iter_mut().enumerate() {
+                    let o = 2 * n * (first + k);
+                    robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
+                    coupling_recomputed(w, betas, &neighbours[first + k], reference, y);
+                }
+                block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
             self.work
-                .par_iter_mut()
-                .zip(dy.par_chunks_mut(2 * n))
+                .par_chunks_mut(ROBOTS_PER_BLOCK)
+                .zip(self.blocks.par_iter_mut())
+                .zip(dy.par_chunks_mut(2 * n * ROBOTS_PER_BLOCK))
                 .enumerate()
-                .with_min_len(ROBOTS_PER_TASK)
                 .for_each(step);
         } else {
             // Pass 1: errors (eq. 3) and the auxiliary q, q'.
@@ -585,7 +721,7 @@ impl<'a> ClosedLoop<'a> {
                     .par_iter_mut()
                     .zip(self.e_all.par_chunks_mut(n))
                     .enumerate()
-                    .with_min_len(ROBOTS_PER_TASK)
+                    .with_min_len(ROBOTS_PER_BLOCK)
                     .for_each(errors);
             } else {
                 self.work
@@ -596,21 +732,25 @@ impl<'a> ClosedLoop<'a> {
             }
             // Pass 2: coupling, torques and accelerations.
             let e_all = &self.e_all[..];
-            let dynamics = |(i, (w, dy)): (usize, (&mut RobotWork, &mut [f64]))| {
-                coupling(w, &neighbours[i], e_all);
-                w.failure = robot_dynamics(w, &robots[i], sync, t, outputs, dy).err();
+            let dynamics = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
+                let first = c * ROBOTS_PER_BLOCK;
+                for (k, w) in work.iter_mut().enumerate() {
+                    coupling(w, &neighbours[first + k], e_all);
+                }
+                block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
             if self.parallel {
                 self.work
-                    .par_iter_mut()
-                    .zip(dy.par_chunks_mut(2 * n))
+                    .par_chunks_mut(ROBOTS_PER_BLOCK)
+                    .zip(self.blocks.par_iter_mut())
+                    .zip(dy.par_chunks_mut(2 * n * ROBOTS_PER_BLOCK))
                     .enumerate()
-                    .with_min_len(ROBOTS_PER_TASK)
                     .for_each(dynamics);
             } else {
                 self.work
-                    .iter_mut()
-                    .zip(dy.chunks_mut(2 * n))
+                    .chunks_mut(ROBOTS_PER_BLOCK)
+                    .zip(self.blocks.iter_mut())
+                    .zip(dy.chunks_mut(2 * n * ROBOTS_PER_BLOCK))
                     .enumerate()
                     .for_each(dynamics);
             }
@@ -767,11 +907,11 @@ fn coupling(w: &mut RobotWork, neighbours: &[usize], e_all: &[f64]) {
 }
 
 /// [`coupling`] with each e_j recomputed from robot j's block of the state
-/// `y` ([`tracking_error`]): the same values, without a pass that stores
-/// every robot's e first.
+/// `y` and its beta in `betas` ([`tracking_error`]): the same values,
+/// without a pass that stores every robot's e first.
 fn coupling_recomputed(
     w: &mut RobotWork,
-    robots: &[RobotSpec],
+    betas: &[f64],
     neighbours: &[usize],
     (xr, dxr, _): (&[f64], &[f64], &[f64]),
     y: &[f64],
@@ -787,7 +927,7 @@ fn coupling_recomputed(
         diff.fill(0.0);
         for &j in neighbours {
             let o = 2 * n * j;
-            let beta = robots[j].beta.as_slice();
+            let beta = &betas[n * n * j..n * n * (j + 1)];
             tracking_error(n, beta, (xr, dxr), &y[o..o + 2 * n], xbar, ej);
             for k in 0..n {
                 diff[k] += ej[k] - e[k];
@@ -796,9 +936,38 @@ fn coupling_recomputed(
     })
 }
 
-/// Pass 2 for one robot, after [`coupling`]: the torque (eq. 2, + eq. 11
-/// when `sync`), with `outputs` d and z (eqs. 4 and 7), and its block `dy`
-/// of the derivative (eq. 1).
+/// A block of robots as the evaluation's loops hand it over: their work,
+/// the block's lanes, and their blocks of the derivative.
+type Block<'a> = ((&'a mut [RobotWork], &'a mut BlockLanes), &'a mut [f64]);
+
+/// Pass 2 for a block of robots (`robots` from the block's first on),
+/// after [`coupling`]: the robots alone one by one ([`robot_dynamics`]),
+/// then each lane ([`lane_dynamics_n`]); each robot's failure into its
+/// work.
+fn block_dynamics(
+    work: &mut [RobotWork],
+    lanes: &mut BlockLanes,
+    robots: &[RobotSpec],
+    sync: bool,
+    t: f64,
+    outputs: bool,
+    dy: &mut [f64],
+) {
+    let n = work.first().map_or(1, |w| w.n);
+    for &k in &lanes.single {
+        let (w, block) = (&mut work[k], &mut dy[2 * n * k..2 * n * (k + 1)]);
+        w.failure = robot_dynamics(w, &robots[k], sync, t, outputs, block).err();
+    }
+    for lane in &mut lanes.lanes {
+        with_joints!(n, |n| lane_dynamics_n(
+            n, work, lane, robots, sync, t, outputs, dy
+        ))
+    }
+}
+
+/// Pass 2 for one robot, after [`coupling`]: its models, the torque
+/// (eq. 2, + eq. 11 when `sync`), with `outputs` d and z (eqs. 4 and 7),
+/// and its block `dy` of the derivative (eq. 1).
 fn robot_dynamics(
     w: &mut RobotWork,
     r: &RobotSpec,
@@ -820,8 +989,80 @@ fn robot_dynamics_n(
     outputs: bool,
     dy: &mut [f64],
 ) -> Result<(), SimulateError> {
+    robot_models(n, w, r);
+    robot_forces_n(n, w, r, sync, t, outputs)?;
+    let Parts { x, dx, a, rhs, .. } = Parts::split(&mut w.values, n);
+    if !cholesky_solve(n, a, rhs) {
+        return Err(solve_failure(r, t, x, dx));
+    }
+    dy[..n].copy_from_slice(dx);
+    dy[n..2 * n].copy_from_slice(rhs);
+    Ok(())
+}
+
+/// The plant's and the model's A, B, C of one robot at its x, x' into its
+/// work (its pair's joint evaluation, or the two separately).
+#[inline(always)]
+fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
     let Parts {
         x: xs,
+        dx: dxs,
+        a,
+        b,
+        c,
+        ah,
+        bh,
+        ch,
+        ..
+    } = Parts::split(&mut w.values, n);
+    let (xs, dxs) = (&*xs, &*dxs);
+    match (&r.pair, w.separate.as_deref_mut()) {
+        (Some(pair), _) => pair.eval_pair_with(
+            &mut w.pair_ws,
+            xs,
+            dxs,
+            AbcMut { a, b, c },
+            AbcMut {
+                a: ah,
+                b: bh,
+                c: ch,
+            },
+        ),
+        (None, Some(m)) => {
+            r.model
+                .eval_with(&mut w.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
+            r.plant
+                .eval_with(&mut w.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
+            for (to, from) in [
+                (a, m.a.as_slice()),
+                (b, m.b.as_slice()),
+                (c, m.c.as_slice()),
+                (ah, m.ah.as_slice()),
+                (bh, m.bh.as_slice()),
+                (ch, m.ch.as_slice()),
+            ] {
+                to.copy_from_slice(from);
+            }
+        }
+        // `RobotWork::new` keeps the buffers of a robot without a pair.
+        (None, None) => {}
+    }
+}
+
+/// One robot's torques after its models and [`coupling`]: tau_s (eq. 11
+/// when `sync`), tau (eq. 2), its disturbance, with `outputs` d and z
+/// (eqs. 4 and 7), and the right-hand side `rhs` of A x'' = tau + w - B x'
+/// - C (eq. 1).
+#[inline(always)]
+fn robot_forces_n(
+    n: usize,
+    w: &mut RobotWork,
+    r: &RobotSpec,
+    sync: bool,
+    t: f64,
+    outputs: bool,
+) -> Result<(), SimulateError> {
+    let Parts {
         dx: dxs,
         e,
         q,
@@ -848,47 +1089,12 @@ fn robot_dynamics_n(
         ..
     } = Parts::split(&mut w.values, n);
     let (gain, ks, h1, h2, jw) = (&*gain, &*ks, &*h1, &*h2, &*jw);
-    let (xs, dxs, e, q, qd, diff) = (&*xs, &*dxs, &*e, &*q, &*qd, &*diff);
+    let (dxs, e, q, qd, diff) = (&*dxs, &*e, &*q, &*qd, &*diff);
+    let (a, b, c, ah, bh, ch) = (&*a, &*b, &*c, &*ah, &*bh, &*ch);
     ts.fill(0.0);
     if sync {
         mat_vec_add(n, ts, 1.0, ks, diff);
     }
-    match (&r.pair, w.separate.as_deref_mut()) {
-        (Some(pair), _) => pair.eval_pair_with(
-            &mut w.pair_ws,
-            xs,
-            dxs,
-            AbcMut {
-                a: &mut *a,
-                b: &mut *b,
-                c: &mut *c,
-            },
-            AbcMut {
-                a: &mut *ah,
-                b: &mut *bh,
-                c: &mut *ch,
-            },
-        ),
-        (None, Some(m)) => {
-            r.model
-                .eval_with(&mut w.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
-            r.plant
-                .eval_with(&mut w.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
-            for (to, from) in [
-                (&mut *a, m.a.as_slice()),
-                (&mut *b, m.b.as_slice()),
-                (&mut *c, m.c.as_slice()),
-                (&mut *ah, m.ah.as_slice()),
-                (&mut *bh, m.bh.as_slice()),
-                (&mut *ch, m.ch.as_slice()),
-            ] {
-                to.copy_from_slice(from);
-            }
-        }
-        // `RobotWork::new` keeps the buffers of a robot without a pair.
-        (None, None) => {}
-    }
-    let (b, c, ah, bh, ch) = (&*b, &*c, &*ah, &*bh, &*ch);
     // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
     for k in 0..n {
         tau[k] = ch[k] + ts[k];
@@ -934,27 +1140,129 @@ fn robot_dynamics_n(
         rhs[k] = tau[k] + dist[k] - c[k];
     }
     mat_vec_add(n, rhs, -1.0, b, dxs);
-    if !cholesky_solve(n, a, rhs) {
-        // A stage state that already blew up is a divergence, not a
-        // modelling error.
-        let bad = xs.iter().chain(dxs).find(|v| !v.is_finite());
-        if let Some(&value) = bad {
-            return Err(SimulateError::Diverged {
-                robot: r.name.clone(),
-                time: t,
-                quantity: "state within a step".to_string(),
-                value,
-                bound: f64::INFINITY,
-            });
-        }
-        return Err(SimulateError::InertiaNotPositiveDefinite {
+    Ok(())
+}
+
+/// Why the inertia system of a robot at `(x, x')` has no solution: a
+/// stage state that already blew up is a divergence, not a modelling
+/// error.
+fn solve_failure(r: &RobotSpec, t: f64, xs: &[f64], dxs: &[f64]) -> SimulateError {
+    match xs.iter().chain(dxs).find(|v| !v.is_finite()) {
+        Some(&value) => SimulateError::Diverged {
             robot: r.name.clone(),
             time: t,
-        });
+            quantity: "state within a step".to_string(),
+            value,
+            bound: f64::INFINITY,
+        },
+        None => SimulateError::InertiaNotPositiveDefinite {
+            robot: r.name.clone(),
+            time: t,
+        },
     }
-    dy[..n].copy_from_slice(dxs);
-    dy[n..2 * n].copy_from_slice(rhs);
-    Ok(())
+}
+
+/// [`robot_dynamics_n`] for the robots of a lane (`work`, `robots` and
+/// `dy` those of its block): their models in one lane evaluation, each
+/// robot's torques, their inertia systems in one lane solve, then each
+/// robot's block of `dy` or failure. Each robot gets exactly the
+/// operations of [`robot_dynamics_n`], so the same values.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn lane_dynamics_n(
+    n: usize,
+    work: &mut [RobotWork],
+    lane: &mut LaneWork,
+    robots: &[RobotSpec],
+    sync: bool,
+    t: f64,
+    outputs: bool,
+    dy: &mut [f64],
+) {
+    let (nn, m) = (n * n, 2 * n * n + n);
+    let LaneWork {
+        members,
+        pair,
+        models,
+        inputs,
+        outputs: abc,
+        a,
+        rhs,
+    } = lane;
+    let (inputs, abc) = (&mut inputs[..2 * n], &mut abc[..2 * m]);
+    let (a, rhs) = (&mut a[..nn], &mut rhs[..n]);
+    let members = &members[..members.len().min(LANES)];
+    for (l, &k) in members.iter().enumerate() {
+        let Parts { x, dx, .. } = Parts::split(&mut work[k].values, n);
+        for j in 0..n {
+            inputs[j][l] = x[j];
+            inputs[n + j][l] = dx[j];
+        }
+    }
+    for v in inputs.iter_mut() {
+        repeat_first_lane(v, members.len());
+    }
+    pair.eval_lanes_with(models, inputs, abc);
+    let abc = &*abc;
+    for (l, &k) in members.iter().enumerate() {
+        let w = &mut work[k];
+        {
+            let Parts {
+                a: pa,
+                b: pb,
+                c: pc,
+                ah: pah,
+                bh: pbh,
+                ch: pch,
+                ..
+            } = Parts::split(&mut w.values, n);
+            for j in 0..nn {
+                pa[j] = abc[j][l];
+                pb[j] = abc[nn + j][l];
+                pah[j] = abc[m + j][l];
+                pbh[j] = abc[m + nn + j][l];
+            }
+            for j in 0..n {
+                pc[j] = abc[2 * nn + j][l];
+                pch[j] = abc[m + 2 * nn + j][l];
+            }
+        }
+        w.failure = robot_forces_n(n, w, &robots[k], sync, t, outputs).err();
+        let Parts { rhs: prhs, .. } = Parts::split(&mut w.values, n);
+        for j in 0..n {
+            rhs[j][l] = prhs[j];
+        }
+    }
+    for v in rhs.iter_mut() {
+        repeat_first_lane(v, members.len());
+    }
+    a.copy_from_slice(&abc[..nn]);
+    let solved = cholesky_solve_lanes(n, a, rhs);
+    for (l, &k) in members.iter().enumerate() {
+        let w = &mut work[k];
+        if w.failure.is_some() {
+            continue;
+        }
+        let Parts { x, dx, .. } = Parts::split(&mut w.values, n);
+        if !solved[l] {
+            w.failure = Some(solve_failure(&robots[k], t, x, dx));
+            continue;
+        }
+        let block = &mut dy[2 * n * k..2 * n * (k + 1)];
+        block[..n].copy_from_slice(dx);
+        for j in 0..n {
+            block[n + j] = rhs[j][l];
+        }
+    }
+}
+
+/// Sets the spare lanes (from `used` on) of `v` to its first lane.
+#[inline(always)]
+fn repeat_first_lane(v: &mut Lane, used: usize) {
+    let first = v[0];
+    for spare in v.iter_mut().skip(used) {
+        *spare = first;
+    }
 }
 
 impl OdeSystem for ClosedLoop<'_> {

@@ -178,6 +178,13 @@ impl Tape {
         Arc::ptr_eq(&self.program, &other.program)
     }
 
+    /// An identity of this tape's program: equal for tapes that share
+    /// it ([`Tape::shares_program_with`]), distinct otherwise while both
+    /// are alive.
+    pub fn program_identity(&self) -> usize {
+        Arc::as_ptr(&self.program) as usize
+    }
+
     /// A register file with the constants preloaded.
     pub fn scratch(&self) -> TapeScratch {
         TapeScratch {
@@ -224,6 +231,38 @@ impl Tape {
                         }
                     })*
                     _ => run_checked(&self.program.steps, &self.program.fmas, regs),
+                }
+            };
+        }
+        fixed!(64 128 256 512 1024 2048 4096 8192 16384 32768 65536);
+        Ok(())
+    }
+
+    /// [`Tape::run_in`] for `L` evaluations at once, lane `l` of every
+    /// register being evaluation `l` (lane `l` of the register file is a
+    /// [`Tape::registers`] of a tape sharing this one's program, with its
+    /// inputs set): each lane gets exactly the operations, in
+    /// the order, of its own [`Tape::run_in`] (the same libm call per
+    /// lane for a sine or cosine), so its values are the same bit for bit;
+    /// the interpreter's dispatch and index loads are shared by the lanes.
+    #[inline]
+    pub fn run_lanes_in<const L: usize>(&self, regs: &mut [[f64; L]]) -> Result<(), SymbolicError> {
+        if regs.len() < self.program.n_regs {
+            return Err(SymbolicError::TapeShape {
+                what: "lane scratch",
+                expected: self.program.n_regs,
+                found: regs.len(),
+            });
+        }
+        macro_rules! fixed {
+            ($($n:literal)*) => {
+                match regs.len() {
+                    $($n => {
+                        if let Ok(regs) = <&mut [[f64; L]; $n]>::try_from(&mut *regs) {
+                            run_lanes_masked(&self.program.steps, &self.program.fmas, regs);
+                        }
+                    })*
+                    _ => run_lanes_checked(&self.program.steps, &self.program.fmas, regs),
                 }
             };
         }
@@ -674,6 +713,100 @@ fn run_checked(steps: &[Step], fmas: &[[u32; 5]], r: &mut [f64]) {
             }
             Step::Other(ins) => other(ins, r, &mut |i| i as usize),
         }
+    }
+}
+
+/// [`run_masked`] over a lane register file: `N` (a power of two) lane
+/// registers of `L` values each.
+#[inline]
+fn run_lanes_masked<const N: usize, const L: usize>(
+    steps: &[Step],
+    fmas: &[[u32; 5]],
+    r: &mut [[f64; L]; N],
+) {
+    let m = N - 1;
+    for step in steps {
+        match *step {
+            Step::Fmas(start, end) => {
+                for &[d, a, b, c, e] in fmas.get(start as usize..end as usize).unwrap_or(&[]) {
+                    let (x, y) = (r[a as usize & m], r[b as usize & m]);
+                    let (z, w) = (r[c as usize & m], r[e as usize & m]);
+                    r[d as usize & m] = std::array::from_fn(|l| x[l] * y[l] + z[l] * w[l]);
+                }
+            }
+            Step::Other(ins) => other_lanes(ins, r, &mut |i| i as usize & m),
+        }
+    }
+}
+
+/// [`run_lanes_masked`] with checked indices (register files of other
+/// sizes).
+fn run_lanes_checked<const L: usize>(steps: &[Step], fmas: &[[u32; 5]], r: &mut [[f64; L]]) {
+    for step in steps {
+        match *step {
+            Step::Fmas(start, end) => {
+                for &[d, a, b, c, e] in fmas.get(start as usize..end as usize).unwrap_or(&[]) {
+                    let (x, y) = (r[a as usize], r[b as usize]);
+                    let (z, w) = (r[c as usize], r[e as usize]);
+                    r[d as usize] = std::array::from_fn(|l| x[l] * y[l] + z[l] * w[l]);
+                }
+            }
+            Step::Other(ins) => other_lanes(ins, r, &mut |i| i as usize),
+        }
+    }
+}
+
+/// [`other`] on every lane of a lane register file: each lane's operation
+/// is the scalar one (operands read before the result is written).
+#[inline]
+fn other_lanes<const L: usize>(ins: Instr, r: &mut [[f64; L]], at: &mut impl FnMut(u32) -> usize) {
+    fn unary<const L: usize>(r: &mut [[f64; L]], d: usize, a: usize, f: fn(f64) -> f64) {
+        let x = r[a];
+        r[d] = x.map(f);
+    }
+    match ins {
+        Instr::Add(d, a, b) => {
+            let (x, y) = (r[at(a)], r[at(b)]);
+            r[at(d)] = std::array::from_fn(|l| x[l] + y[l]);
+        }
+        Instr::Mul(d, a, b) => {
+            let (x, y) = (r[at(a)], r[at(b)]);
+            r[at(d)] = std::array::from_fn(|l| x[l] * y[l]);
+        }
+        Instr::MulAdd(d, a, b, c) => {
+            let (x, y, z) = (r[at(a)], r[at(b)], r[at(c)]);
+            r[at(d)] = std::array::from_fn(|l| x[l] * y[l] + z[l]);
+        }
+        Instr::MulMulAdd(d, a, b, c, e) => {
+            let (x, y, z, w) = (r[at(a)], r[at(b)], r[at(c)], r[at(e)]);
+            r[at(d)] = std::array::from_fn(|l| x[l] * y[l] + z[l] * w[l]);
+        }
+        Instr::Div(d, a, b) => {
+            let (x, y) = (r[at(a)], r[at(b)]);
+            r[at(d)] = std::array::from_fn(|l| x[l] / y[l]);
+        }
+        Instr::Square(d, a) => unary(r, at(d), at(a), |x| x * x),
+        Instr::Powi(d, a, n) => {
+            let x = r[at(a)];
+            r[at(d)] = x.map(|v| v.powi(n));
+        }
+        Instr::Powf(d, a, b) => {
+            let (x, y) = (r[at(a)], r[at(b)]);
+            r[at(d)] = std::array::from_fn(|l| x[l].powf(y[l]));
+        }
+        Instr::Sin(d, a) => unary(r, at(d), at(a), f64::sin),
+        Instr::Cos(d, a) => unary(r, at(d), at(a), f64::cos),
+        Instr::SinCos(s, c, a) => {
+            let x = r[at(a)];
+            let pairs = x.map(f64::sin_cos);
+            r[at(s)] = pairs.map(|(sv, _)| sv);
+            r[at(c)] = pairs.map(|(_, cv)| cv);
+        }
+        Instr::Sqrt(d, a) => unary(r, at(d), at(a), f64::sqrt),
+        Instr::Exp(d, a) => unary(r, at(d), at(a), f64::exp),
+        Instr::Ln(d, a) => unary(r, at(d), at(a), f64::ln),
+        Instr::Abs(d, a) => unary(r, at(d), at(a), f64::abs),
+        Instr::Sign(d, a) => unary(r, at(d), at(a), super::expr::sign),
     }
 }
 
