@@ -148,6 +148,26 @@ pub fn mat_vec_add(n: usize, y: &mut [f64], alpha: f64, m: &[f64], x: &[f64]) {
     }
 }
 
+/// [`mat_vec_add`] of `L` systems at once, lane `l` of every entry being
+/// system `l`: each lane gets exactly its operations, in its order.
+#[inline(always)]
+pub fn lane_mat_vec_add<const L: usize>(
+    n: usize,
+    y: &mut [[f64; L]],
+    alpha: f64,
+    m: &[[f64; L]],
+    x: &[[f64; L]],
+) {
+    let (y, m, x) = (&mut y[..n], &m[..n * n], &x[..n]);
+    for j in 0..n {
+        let s: [f64; L] = std::array::from_fn(|l| alpha * x[j][l]);
+        let col = &m[j * n..(j + 1) * n];
+        for i in 0..n {
+            y[i] = std::array::from_fn(|l| y[i][l] + col[i][l] * s[l]);
+        }
+    }
+}
+
 /// `y = alpha * m * x + beta * y` for a square or rectangular column-major
 /// `m` (`beta = 0` ignores the old `y`), written out for the small matrices of
 /// manipulator models; allocation-free.

@@ -30,7 +30,7 @@ use rayon::prelude::*;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::{cholesky_solve, cholesky_solve_lanes, mat_vec_add};
+use super::linalg::{cholesky_solve, cholesky_solve_lanes, lane_mat_vec_add, mat_vec_add};
 use super::model::{AbcMut, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES};
 use super::ode::OdeSystem;
 use super::signal::{Disturbance, Reference};
@@ -279,9 +279,13 @@ const X: usize = 0;
 const DX: usize = 1;
 const XBAR: usize = 2;
 const E: usize = 4;
+const Q: usize = 5;
+const QD: usize = 6;
+const DIFF: usize = 7;
 #[cfg(test)]
 const TS: usize = 10;
 const TAU: usize = 11;
+const W: usize = 12;
 const D: usize = 13;
 const Z: usize = 14;
 
@@ -339,19 +343,27 @@ pub(crate) struct RobotWork {
     /// The [`Parts`], in their order.
     values: Vec<f64>,
     n: usize,
+    /// The work areas of the robot's own model evaluations; `None` for a
+    /// robot evaluated in a lane, whose [`LaneWork`] has them (so that a
+    /// robot's work is one cache line besides its values).
+    models: Option<Box<RobotModels>>,
+    /// Why this robot's last evaluation failed (read in robot order after
+    /// the evaluation, so the first failing robot is reported).
+    failure: Option<Box<SimulateError>>,
+}
+
+/// The work areas of one robot's own model evaluations.
+#[derive(Debug, Clone)]
+struct RobotModels {
     /// The plant's and the model's A, B, C for a robot without a joint
     /// evaluation ([`RobotSpec::pair`]), in the shapes of
     /// [`Manipulator::eval_with`]; copied into `values`.
-    separate: Option<Box<SeparateAbc>>,
+    separate: Option<SeparateAbc>,
     /// The work areas of the plant's and the model's evaluations (or of
-    /// their joint evaluation, [`RobotSpec::pair`]; empty for a robot of
-    /// a lane chunk, whose chunk's [`LaneWork`] has it).
+    /// their joint evaluation, [`RobotSpec::pair`]).
     plant_ws: Workspace,
     model_ws: Workspace,
     pair_ws: Workspace,
-    /// Why this robot's last evaluation failed (read in robot order after
-    /// the evaluation, so the first failing robot is reported).
-    failure: Option<SimulateError>,
 }
 
 /// A, B, C of the plant and of the model as nalgebra buffers.
@@ -372,14 +384,14 @@ impl RobotWork {
         let separate = robot.pair.is_none().then(|| {
             let v = || DVector::zeros(n);
             let m = || DMatrix::zeros(n, n);
-            Box::new(SeparateAbc {
+            SeparateAbc {
                 a: m(),
                 b: m(),
                 c: v(),
                 ah: m(),
                 bh: m(),
                 ch: v(),
-            })
+            }
         });
         let mut values = vec![0.0; VECTORS * n + MATRICES * n * n];
         let parts = Parts::split(&mut values, n);
@@ -393,22 +405,27 @@ impl RobotWork {
         ] {
             to.copy_from_slice(from.as_slice());
         }
+        let models = (!in_lanes).then(|| {
+            Box::new(RobotModels {
+                separate,
+                plant_ws: match robot.pair {
+                    Some(_) => Workspace::default(),
+                    None => robot.plant.workspace(),
+                },
+                model_ws: match robot.pair {
+                    Some(_) => Workspace::default(),
+                    None => robot.model.workspace(),
+                },
+                pair_ws: robot
+                    .pair
+                    .as_ref()
+                    .map_or_else(Workspace::default, |p| p.workspace()),
+            })
+        });
         RobotWork {
             values,
             n,
-            separate,
-            plant_ws: match robot.pair {
-                Some(_) => Workspace::default(),
-                None => robot.plant.workspace(),
-            },
-            model_ws: match robot.pair {
-                Some(_) => Workspace::default(),
-                None => robot.model.workspace(),
-            },
-            pair_ws: match &robot.pair {
-                Some(p) if !in_lanes => p.workspace(),
-                _ => Workspace::default(),
-            },
+            models,
             failure: None,
         }
     }
@@ -481,8 +498,13 @@ const ROBOTS_PER_BLOCK: usize = 32;
 /// or alone in theirs).
 struct BlockLanes {
     lanes: Vec<LaneWork>,
+    /// The lanes' scratch (one lane at a time).
+    scratch: LaneScratch,
     /// Block-local indices, ascending.
     single: Vec<usize>,
+    /// Whether a robot of the block failed in the last evaluation (so the
+    /// search for the first failure reads only such blocks' robots).
+    failed: bool,
 }
 
 impl BlockLanes {
@@ -510,7 +532,12 @@ impl BlockLanes {
             }
         }
         single.sort_unstable();
-        BlockLanes { lanes, single }
+        BlockLanes {
+            lanes,
+            scratch: LaneScratch::new(n),
+            single,
+            failed: false,
+        }
     }
 
     /// Whether block-local robot `k` is evaluated in a lane.
@@ -520,23 +547,50 @@ impl BlockLanes {
 }
 
 /// The joint work of up to [`LANES`] robots of one lane class in a block
-/// (spare lanes repeat the first robot and are discarded).
+/// (spare lanes repeat the last robot and are discarded).
 struct LaneWork {
     /// The robots, block-local indices (1 to [`LANES`] of them).
     members: Vec<usize>,
-    /// The pair of the first robot (all of one lane class).
+    /// The pair of the first robot (all are of its lane class).
     pair: Arc<dyn ManipulatorPair>,
+    /// The robots' disturbances (here, not read from the robots' specs).
+    disturbances: Vec<Option<Arc<dyn Disturbance>>>,
     /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]).
     models: LaneWorkspace,
+    /// The robots' K, Ks, H1, H2, J (n x n each, column-major).
+    gains: Vec<Lane>,
+}
+
+/// The values of one lane evaluation, reused by a block's lanes.
+struct LaneScratch {
     /// The models' inputs: x then x', a value per lane.
     inputs: Vec<Lane>,
     /// The models' outputs: the plant's A, B, C, then the model's.
     outputs: Vec<Lane>,
-    /// The inertia A per lane (column-major), factorised in place.
+    /// The lanes' e, q, q', diff, tau_s, tau, w, d, z and the right-hand
+    /// side of A x'' = ... (then the solution x''), n each, in that order.
+    vectors: Vec<Lane>,
+    /// The inertia A (column-major), factorised in place.
     a: Vec<Lane>,
-    /// The right-hand side of A x'' = ..., then the solution x''.
-    rhs: Vec<Lane>,
+    /// Scratch for A^ - A and B^ - B.
+    dm: Vec<Lane>,
 }
+
+impl LaneScratch {
+    fn new(n: usize) -> LaneScratch {
+        let lanes = |len: usize| vec![[0.0; LANES]; len];
+        LaneScratch {
+            inputs: lanes(2 * n),
+            outputs: lanes(2 * (2 * n * n + n)),
+            vectors: lanes(LANE_VECTORS * n),
+            a: lanes(n * n),
+            dm: lanes(n * n),
+        }
+    }
+}
+
+/// Number of vectors in [`LaneWork::vectors`].
+const LANE_VECTORS: usize = 10;
 
 impl LaneWork {
     /// The lane work of the robots `members` of `block` (block-local
@@ -557,14 +611,34 @@ impl LaneWork {
             })
             .collect();
         let files = std::array::from_fn(|l| &files[l.min(files.len() - 1)]);
+        let specs: [&RobotSpec; LANES] =
+            std::array::from_fn(|l| &block[members[l.min(members.len() - 1)]]);
+        let nn = n * n;
+        fn gains_of(r: &RobotSpec) -> [&DMatrix<f64>; 5] {
+            [&r.k, &r.ks, &r.h1, &r.h2, &r.j]
+        }
+        let gains = (0..5)
+            .flat_map(|g| {
+                (0..nn).map(move |k| {
+                    std::array::from_fn(|l| {
+                        gains_of(specs[l])[g]
+                            .as_slice()
+                            .get(k)
+                            .copied()
+                            .unwrap_or(f64::NAN)
+                    })
+                })
+            })
+            .collect();
         LaneWork {
             members: members.to_vec(),
             pair: Arc::clone(pair),
+            disturbances: members
+                .iter()
+                .map(|&k| block[k].disturbance.clone())
+                .collect(),
             models: pair.lane_workspace(files),
-            inputs: vec![[0.0; LANES]; 2 * n],
-            outputs: vec![[0.0; LANES]; 2 * (2 * n * n + n)],
-            a: vec![[0.0; LANES]; n * n],
-            rhs: vec![[0.0; LANES]; n],
+            gains,
         }
     }
 }
@@ -586,6 +660,10 @@ pub struct ClosedLoop<'a> {
     /// beta of every robot (n x n each, robot-major), read for the
     /// neighbours' e in the one-pass evaluation.
     betas: Vec<f64>,
+    /// The neighbours of every robot in one list: robot i's are
+    /// `neighbour_list[neighbour_start[i]..neighbour_start[i + 1]]`.
+    neighbour_list: Vec<usize>,
+    neighbour_start: Vec<usize>,
     /// e of every robot, robot-major: what each robot reads of its
     /// neighbours (eq. 11).
     e_all: Vec<f64>,
@@ -631,6 +709,13 @@ impl<'a> ClosedLoop<'a> {
                 .robots
                 .iter()
                 .flat_map(|r| r.beta.as_slice().iter().copied())
+                .collect(),
+            neighbour_list: net.neighbours.iter().flatten().copied().collect(),
+            neighbour_start: std::iter::once(0)
+                .chain(net.neighbours.iter().scan(0, |end, list| {
+                    *end += list.len();
+                    Some(*end)
+                }))
                 .collect(),
             e_all: vec![0.0; n * net.robots.len()],
             xr: vec![0.0; n],
@@ -690,7 +775,8 @@ impl<'a> ClosedLoop<'a> {
         }
         let reference = (&self.xr[..], &self.dxr[..], &self.ddxr[..]);
         let robots = &self.net.robots;
-        let neighbours = &self.net.neighbours;
+        let (list, start) = (&self.neighbour_list[..], &self.neighbour_start[..]);
+        let neighbours = |i: usize| &list[start[i]..start[i + 1]];
         let betas = &self.betas[..];
         let sync = self.sync;
         if self.one_pass {
@@ -700,7 +786,7 @@ impl<'a> ClosedLoop<'a> {
                 for (k, w) in work.iter_mut().enumerate() {
                     let o = 2 * n * (first + k);
                     robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
-                    coupling_recomputed(w, betas, &neighbours[first + k], reference, y);
+                    coupling_recomputed(w, betas, neighbours(first + k), reference, y);
                 }
                 block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
@@ -735,7 +821,7 @@ impl<'a> ClosedLoop<'a> {
             let dynamics = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
                 let first = c * ROBOTS_PER_BLOCK;
                 for (k, w) in work.iter_mut().enumerate() {
-                    coupling(w, &neighbours[first + k], e_all);
+                    coupling(w, neighbours(first + k), e_all);
                 }
                 block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
@@ -755,8 +841,10 @@ impl<'a> ClosedLoop<'a> {
                     .for_each(dynamics);
             }
         }
-        match self.work.iter_mut().find_map(|w| w.failure.take()) {
-            Some(failure) => Err(failure),
+        let failed = self.blocks.iter().position(|b| b.failed);
+        let first = failed.map_or(self.work.len(), |b| b * ROBOTS_PER_BLOCK);
+        match self.work[first..].iter_mut().find_map(|w| w.failure.take()) {
+            Some(failure) => Err(*failure),
             None => Ok(()),
         }
     }
@@ -956,13 +1044,21 @@ fn block_dynamics(
     let n = work.first().map_or(1, |w| w.n);
     for &k in &lanes.single {
         let (w, block) = (&mut work[k], &mut dy[2 * n * k..2 * n * (k + 1)]);
-        w.failure = robot_dynamics(w, &robots[k], sync, t, outputs, block).err();
+        w.failure = robot_dynamics(w, &robots[k], sync, t, outputs, block)
+            .err()
+            .map(Box::new);
     }
-    for lane in &mut lanes.lanes {
+    let BlockLanes {
+        lanes: list,
+        scratch,
+        ..
+    } = lanes;
+    for lane in list.iter_mut() {
         with_joints!(n, |n| lane_dynamics_n(
-            n, work, lane, robots, sync, t, outputs, dy
+            n, work, lane, scratch, robots, sync, t, outputs, dy
         ))
     }
+    lanes.failed = work.iter().any(|w| w.failure.is_some());
 }
 
 /// Pass 2 for one robot, after [`coupling`]: its models, the torque
@@ -1016,9 +1112,13 @@ fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
         ..
     } = Parts::split(&mut w.values, n);
     let (xs, dxs) = (&*xs, &*dxs);
-    match (&r.pair, w.separate.as_deref_mut()) {
+    // `RobotWork::new` gives every robot evaluated alone its work areas.
+    let Some(own) = w.models.as_deref_mut() else {
+        return;
+    };
+    match (&r.pair, own.separate.as_mut()) {
         (Some(pair), _) => pair.eval_pair_with(
-            &mut w.pair_ws,
+            &mut own.pair_ws,
             xs,
             dxs,
             AbcMut { a, b, c },
@@ -1030,9 +1130,9 @@ fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
         ),
         (None, Some(m)) => {
             r.model
-                .eval_with(&mut w.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
+                .eval_with(&mut own.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
             r.plant
-                .eval_with(&mut w.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
+                .eval_with(&mut own.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
             for (to, from) in [
                 (a, m.a.as_slice()),
                 (b, m.b.as_slice()),
@@ -1163,16 +1263,21 @@ fn solve_failure(r: &RobotSpec, t: f64, xs: &[f64], dxs: &[f64]) -> SimulateErro
 }
 
 /// [`robot_dynamics_n`] for the robots of a lane (`work`, `robots` and
-/// `dy` those of its block): their models in one lane evaluation, each
-/// robot's torques, their inertia systems in one lane solve, then each
-/// robot's block of `dy` or failure. Each robot gets exactly the
-/// operations of [`robot_dynamics_n`], so the same values.
+/// `dy` those of its block): their disturbances robot by robot, then
+/// their models in one lane evaluation, their torques lane by lane and
+/// their inertia systems in one lane solve, then each robot's tau_s, tau
+/// (with `outputs` d and z) and block of `dy`, or its failure. Each robot
+/// gets exactly the operations of [`robot_dynamics_n`], so the same
+/// values. Every lane vector is built whole from the robots' values (not
+/// lane by lane into memory), so that reading it back is not stalled by
+/// narrower stores still in flight.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn lane_dynamics_n(
     n: usize,
     work: &mut [RobotWork],
     lane: &mut LaneWork,
+    scratch: &mut LaneScratch,
     robots: &[RobotSpec],
     sync: bool,
     t: f64,
@@ -1183,69 +1288,143 @@ fn lane_dynamics_n(
     let LaneWork {
         members,
         pair,
+        disturbances,
         models,
+        gains,
+    } = lane;
+    let LaneScratch {
         inputs,
         outputs: abc,
+        vectors,
         a,
-        rhs,
-    } = lane;
-    let (inputs, abc) = (&mut inputs[..2 * n], &mut abc[..2 * m]);
-    let (a, rhs) = (&mut a[..nn], &mut rhs[..n]);
+        dm,
+    } = scratch;
     let members = &members[..members.len().min(LANES)];
-    for (l, &k) in members.iter().enumerate() {
-        let Parts { x, dx, .. } = Parts::split(&mut work[k].values, n);
-        for j in 0..n {
-            inputs[j][l] = x[j];
-            inputs[n + j][l] = dx[j];
+    let Some(&last) = members.last() else {
+        return;
+    };
+    for (&k, disturbance) in members.iter().zip(&*disturbances) {
+        let Parts { w: dist, .. } = Parts::split(&mut work[k].values, n);
+        match disturbance {
+            Some(d) => d.eval(t, dist),
+            None => dist.fill(0.0),
         }
+        let failure = dist.iter().position(|v| !v.is_finite()).map(|joint| {
+            SimulateError::DisturbanceNotFinite {
+                robot: robots[k].name.clone(),
+                time: t,
+                joint: joint + 1,
+                value: dist[joint],
+            }
+        });
+        work[k].failure = failure.map(Box::new);
     }
-    for v in inputs.iter_mut() {
-        repeat_first_lane(v, members.len());
+    let (inputs, abc) = (&mut inputs[..2 * n], &mut abc[..2 * m]);
+    let (vectors, a, dm) = (
+        &mut vectors[..LANE_VECTORS * n],
+        &mut a[..nn],
+        &mut dm[..nn],
+    );
+    let (e, rest) = vectors.split_at_mut(n);
+    let (q, rest) = rest.split_at_mut(n);
+    let (qd, rest) = rest.split_at_mut(n);
+    let (diff, rest) = rest.split_at_mut(n);
+    let (ts, rest) = rest.split_at_mut(n);
+    let (tau, rest) = rest.split_at_mut(n);
+    let (dist, rest) = rest.split_at_mut(n);
+    let (d, rest) = rest.split_at_mut(n);
+    let (z, rhs) = rest.split_at_mut(n);
+    {
+        // spare lanes repeat the last robot
+        let rows: [&[f64]; LANES] =
+            std::array::from_fn(|l| &work[members.get(l).copied().unwrap_or(last)].values[..]);
+        let lane_of =
+            |rank: usize, j: usize| -> Lane { std::array::from_fn(|l| rows[l][rank * n + j]) };
+        for j in 0..n {
+            inputs[j] = lane_of(X, j);
+            inputs[n + j] = lane_of(DX, j);
+            e[j] = lane_of(E, j);
+            q[j] = lane_of(Q, j);
+            qd[j] = lane_of(QD, j);
+            diff[j] = lane_of(DIFF, j);
+            dist[j] = lane_of(W, j);
+        }
     }
     pair.eval_lanes_with(models, inputs, abc);
-    let abc = &*abc;
-    for (l, &k) in members.iter().enumerate() {
-        let w = &mut work[k];
-        {
-            let Parts {
-                a: pa,
-                b: pb,
-                c: pc,
-                ah: pah,
-                bh: pbh,
-                ch: pch,
-                ..
-            } = Parts::split(&mut w.values, n);
-            for j in 0..nn {
-                pa[j] = abc[j][l];
-                pb[j] = abc[nn + j][l];
-                pah[j] = abc[m + j][l];
-                pbh[j] = abc[m + nn + j][l];
-            }
-            for j in 0..n {
-                pc[j] = abc[2 * nn + j][l];
-                pch[j] = abc[m + 2 * nn + j][l];
-            }
-        }
-        w.failure = robot_forces_n(n, w, &robots[k], sync, t, outputs).err();
-        let Parts { rhs: prhs, .. } = Parts::split(&mut w.values, n);
-        for j in 0..n {
-            rhs[j][l] = prhs[j];
-        }
+    let (e, q, qd, diff, dist) = (&*e, &*q, &*qd, &*diff, &*dist);
+    let (plant, model) = abc.split_at(m);
+    let (pa, rest) = plant.split_at(nn);
+    let (pb, pc) = rest.split_at(nn);
+    let (ah, rest) = model.split_at(nn);
+    let (bh, ch) = rest.split_at(nn);
+    let gains = &gains[..5 * nn];
+    let (gain, rest) = gains.split_at(nn);
+    let (ks, rest) = rest.split_at(nn);
+    let (h1, rest) = rest.split_at(nn);
+    let (h2, jw) = rest.split_at(nn);
+    ts.fill([0.0; LANES]);
+    if sync {
+        lane_mat_vec_add(n, ts, 1.0, ks, diff);
     }
-    for v in rhs.iter_mut() {
-        repeat_first_lane(v, members.len());
+    // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
+    for k in 0..n {
+        tau[k] = std::array::from_fn(|l| ch[k][l] + ts[k][l]);
     }
-    a.copy_from_slice(&abc[..nn]);
+    lane_mat_vec_add(n, tau, 1.0, ah, qd);
+    lane_mat_vec_add(n, tau, 1.0, bh, q);
+    lane_mat_vec_add(n, tau, -1.0, gain, e);
+    if outputs {
+        // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
+        for k in 0..n {
+            d[k] = std::array::from_fn(|l| dist[k][l] + (ch[k][l] - pc[k][l]));
+        }
+        for k in 0..nn {
+            dm[k] = std::array::from_fn(|l| ah[k][l] - pa[k][l]);
+        }
+        lane_mat_vec_add(n, d, 1.0, dm, qd);
+        for k in 0..nn {
+            dm[k] = std::array::from_fn(|l| bh[k][l] - pb[k][l]);
+        }
+        lane_mat_vec_add(n, d, 1.0, dm, q);
+        // z = H1 e + H2 sum_j (e_i - e_j) + J u, u = tau_s (eq. 7)
+        z.fill([0.0; LANES]);
+        lane_mat_vec_add(n, z, 1.0, h1, e);
+        lane_mat_vec_add(n, z, -1.0, h2, diff);
+        lane_mat_vec_add(n, z, 1.0, jw, ts);
+    }
+    // A x'' = tau + w - B x' - C (eq. 1)
+    for k in 0..n {
+        rhs[k] = std::array::from_fn(|l| tau[k][l] + dist[k][l] - pc[k][l]);
+    }
+    lane_mat_vec_add(n, rhs, -1.0, pb, &inputs[n..]);
+    a.copy_from_slice(pa);
     let solved = cholesky_solve_lanes(n, a, rhs);
     for (l, &k) in members.iter().enumerate() {
         let w = &mut work[k];
+        let Parts {
+            x,
+            dx,
+            ts: robot_ts,
+            tau: robot_tau,
+            d: robot_d,
+            z: robot_z,
+            ..
+        } = Parts::split(&mut w.values, n);
+        for j in 0..n {
+            robot_ts[j] = ts[j][l];
+            robot_tau[j] = tau[j][l];
+        }
+        if outputs {
+            for j in 0..n {
+                robot_d[j] = d[j][l];
+                robot_z[j] = z[j][l];
+            }
+        }
         if w.failure.is_some() {
             continue;
         }
-        let Parts { x, dx, .. } = Parts::split(&mut w.values, n);
         if !solved[l] {
-            w.failure = Some(solve_failure(&robots[k], t, x, dx));
+            w.failure = Some(Box::new(solve_failure(&robots[k], t, x, dx)));
             continue;
         }
         let block = &mut dy[2 * n * k..2 * n * (k + 1)];
@@ -1253,15 +1432,6 @@ fn lane_dynamics_n(
         for j in 0..n {
             block[n + j] = rhs[j][l];
         }
-    }
-}
-
-/// Sets the spare lanes (from `used` on) of `v` to its first lane.
-#[inline(always)]
-fn repeat_first_lane(v: &mut Lane, used: usize) {
-    let first = v[0];
-    for spare in v.iter_mut().skip(used) {
-        *spare = first;
     }
 }
 
