@@ -161,6 +161,40 @@ proptest! {
     }
 
     #[test]
+    fn tape_lanes_equal_scalar_runs(
+        ts in prop::collection::vec(tree(), 1..4),
+        points in prop::collection::vec(point(), 4),
+    ) {
+        let mut pool = ExprPool::new();
+        let outs: Vec<ExprId> = ts.iter().map(|t| build(t, &mut pool)).collect();
+        let tape = Tape::compile(&pool, &outs, &INPUTS).unwrap();
+        let inputs: Vec<[f64; 5]> = points
+            .iter()
+            .map(|(p, q, dq)| [p[0], p[1], q[0], q[1], dq[0]])
+            .collect();
+        let mut lanes: Vec<[f64; 4]> = tape.registers().iter().map(|&v| [v; 4]).collect();
+        for (l, x) in inputs.iter().enumerate() {
+            for (k, &v) in x.iter().enumerate() {
+                lanes[k][l] = v;
+            }
+        }
+        tape.run_lanes_in(&mut lanes).unwrap();
+        for (l, x) in inputs.iter().enumerate() {
+            let mut regs = tape.registers();
+            regs[..5].copy_from_slice(x);
+            tape.run_in(&mut regs).unwrap();
+            for &r in tape.output_registers() {
+                let (lane, alone) = (lanes[r as usize][l], regs[r as usize]);
+                // bit for bit (a NaN's payload aside)
+                prop_assert!(
+                    lane.to_bits() == alone.to_bits() || (lane.is_nan() && alone.is_nan()),
+                    "lane {l}: {lane} against {alone}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn tape_equals_tree(ts in prop::collection::vec(tree(), 1..4), (p, q, dq) in point()) {
         let mut pool = ExprPool::new();
         let outs: Vec<ExprId> = ts.iter().map(|t| build(t, &mut pool)).collect();
