@@ -14,6 +14,15 @@
 //! one fork-join and one sweep over the robots' memory per evaluation
 //! instead of two. The reference is evaluated once per distinct time (the
 //! two middle stages of an RK4 step share theirs).
+//!
+//! The robots are evaluated in blocks of [`ROBOTS_PER_BLOCK`] consecutive
+//! ones (the unit of parallel work). Within a block, robots of one lane
+//! class ([`ManipulatorPair::lane_class`], e.g. the arms of a fleet whose
+//! compiled models run one program) are evaluated [`LANES`] at a time:
+//! their models in one lane evaluation and their inertia systems in one
+//! lane solve, each lane with exactly its robot's operations (so the same
+//! values), the interpreter's dispatch shared and the lanes' divisions
+//! overlapped; such robots keep no register file of their own.
 
 use std::sync::Arc;
 
@@ -21,8 +30,8 @@ use rayon::prelude::*;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::{cholesky_solve, mat_vec_add};
-use super::model::{AbcMut, Manipulator, ManipulatorPair, Workspace};
+use super::linalg::{cholesky_solve, cholesky_solve_lanes, lane_mat_vec_add, mat_vec_add};
+use super::model::{AbcMut, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES};
 use super::ode::OdeSystem;
 use super::signal::{Disturbance, Reference};
 use super::SimulateError;
@@ -270,9 +279,13 @@ const X: usize = 0;
 const DX: usize = 1;
 const XBAR: usize = 2;
 const E: usize = 4;
+const Q: usize = 5;
+const QD: usize = 6;
+const DIFF: usize = 7;
 #[cfg(test)]
 const TS: usize = 10;
 const TAU: usize = 11;
+const W: usize = 12;
 const D: usize = 13;
 const Z: usize = 14;
 
@@ -330,18 +343,27 @@ pub(crate) struct RobotWork {
     /// The [`Parts`], in their order.
     values: Vec<f64>,
     n: usize,
+    /// The work areas of the robot's own model evaluations; `None` for a
+    /// robot evaluated in a lane, whose [`LaneWork`] has them (so that a
+    /// robot's work is one cache line besides its values).
+    models: Option<Box<RobotModels>>,
+    /// Why this robot's last evaluation failed (read in robot order after
+    /// the evaluation, so the first failing robot is reported).
+    failure: Option<Box<SimulateError>>,
+}
+
+/// The work areas of one robot's own model evaluations.
+#[derive(Debug, Clone)]
+struct RobotModels {
     /// The plant's and the model's A, B, C for a robot without a joint
     /// evaluation ([`RobotSpec::pair`]), in the shapes of
     /// [`Manipulator::eval_with`]; copied into `values`.
-    separate: Option<Box<SeparateAbc>>,
+    separate: Option<SeparateAbc>,
     /// The work areas of the plant's and the model's evaluations (or of
     /// their joint evaluation, [`RobotSpec::pair`]).
     plant_ws: Workspace,
     model_ws: Workspace,
     pair_ws: Workspace,
-    /// Why this robot's last evaluation failed (read in robot order after
-    /// the evaluation, so the first failing robot is reported).
-    failure: Option<SimulateError>,
 }
 
 /// A, B, C of the plant and of the model as nalgebra buffers.
@@ -356,18 +378,20 @@ struct SeparateAbc {
 }
 
 impl RobotWork {
-    fn new(n: usize, robot: &RobotSpec) -> Self {
+    /// The work of `robot`; with `in_lanes` its models are evaluated by
+    /// its chunk's [`LaneWork`], so it gets no work area of its own for them.
+    fn new(n: usize, robot: &RobotSpec, in_lanes: bool) -> Self {
         let separate = robot.pair.is_none().then(|| {
             let v = || DVector::zeros(n);
             let m = || DMatrix::zeros(n, n);
-            Box::new(SeparateAbc {
+            SeparateAbc {
                 a: m(),
                 b: m(),
                 c: v(),
                 ah: m(),
                 bh: m(),
                 ch: v(),
-            })
+            }
         });
         let mut values = vec![0.0; VECTORS * n + MATRICES * n * n];
         let parts = Parts::split(&mut values, n);
@@ -381,22 +405,27 @@ impl RobotWork {
         ] {
             to.copy_from_slice(from.as_slice());
         }
+        let models = (!in_lanes).then(|| {
+            Box::new(RobotModels {
+                separate,
+                plant_ws: match robot.pair {
+                    Some(_) => Workspace::default(),
+                    None => robot.plant.workspace(),
+                },
+                model_ws: match robot.pair {
+                    Some(_) => Workspace::default(),
+                    None => robot.model.workspace(),
+                },
+                pair_ws: robot
+                    .pair
+                    .as_ref()
+                    .map_or_else(Workspace::default, |p| p.workspace()),
+            })
+        });
         RobotWork {
             values,
             n,
-            separate,
-            plant_ws: match robot.pair {
-                Some(_) => Workspace::default(),
-                None => robot.plant.workspace(),
-            },
-            model_ws: match robot.pair {
-                Some(_) => Workspace::default(),
-                None => robot.model.workspace(),
-            },
-            pair_ws: robot
-                .pair
-                .as_ref()
-                .map_or_else(Workspace::default, |p| p.workspace()),
+            models,
             failure: None,
         }
     }
@@ -459,8 +488,160 @@ pub(crate) fn steps_in_parallel(net: &Network) -> bool {
     net.robots.len() >= PARALLEL_MIN_ROBOTS && rayon::current_num_threads() > 1
 }
 
-/// Robots per parallel task (rayon splits no finer).
-const ROBOTS_PER_TASK: usize = 16;
+/// Robots per block: the unit of parallel work (rayon splits no finer),
+/// and the robots among which lanes of one class are formed (a block
+/// holds a few robots of each of a fleet's few programs).
+const ROBOTS_PER_BLOCK: usize = 32;
+
+/// The lanes of one block: its robots grouped by lane class, up to
+/// [`LANES`] per lane, and the robots evaluated one by one (no lane class,
+/// or alone in theirs).
+struct BlockLanes {
+    lanes: Vec<LaneWork>,
+    /// The lanes' scratch (one lane at a time).
+    scratch: LaneScratch,
+    /// Block-local indices, ascending.
+    single: Vec<usize>,
+    /// Whether a robot of the block failed in the last evaluation (so the
+    /// search for the first failure reads only such blocks' robots).
+    failed: bool,
+}
+
+impl BlockLanes {
+    /// The lanes of the block of robots `block`.
+    fn new(n: usize, block: &[RobotSpec]) -> BlockLanes {
+        let mut classes: Vec<(usize, Vec<usize>)> = Vec::new();
+        let mut single = Vec::new();
+        for (k, r) in block.iter().enumerate() {
+            match r.pair.as_ref().and_then(|p| p.lane_class()) {
+                Some(class) => match classes.iter_mut().find(|(c, _)| *c == class) {
+                    Some((_, members)) => members.push(k),
+                    None => classes.push((class, vec![k])),
+                },
+                None => single.push(k),
+            }
+        }
+        let mut lanes = Vec::new();
+        for group in classes
+            .iter()
+            .flat_map(|(_, members)| members.chunks(LANES))
+        {
+            match (group, block[group[0]].pair.as_ref()) {
+                ([_, _, ..], Some(pair)) => lanes.push(LaneWork::new(n, pair, group, block)),
+                _ => single.extend_from_slice(group),
+            }
+        }
+        single.sort_unstable();
+        BlockLanes {
+            lanes,
+            scratch: LaneScratch::new(n),
+            single,
+            failed: false,
+        }
+    }
+
+    /// Whether block-local robot `k` is evaluated in a lane.
+    fn in_lanes(&self, k: usize) -> bool {
+        self.single.binary_search(&k).is_err()
+    }
+}
+
+/// The joint work of up to [`LANES`] robots of one lane class in a block
+/// (spare lanes repeat the last robot and are discarded).
+struct LaneWork {
+    /// The robots, block-local indices (1 to [`LANES`] of them).
+    members: Vec<usize>,
+    /// The pair of the first robot (all are of its lane class).
+    pair: Arc<dyn ManipulatorPair>,
+    /// The robots' disturbances (here, not read from the robots' specs).
+    disturbances: Vec<Option<Arc<dyn Disturbance>>>,
+    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]).
+    models: LaneWorkspace,
+    /// The robots' K, Ks, H1, H2, J (n x n each, column-major).
+    gains: Vec<Lane>,
+}
+
+/// The values of one lane evaluation, reused by a block's lanes.
+struct LaneScratch {
+    /// The models' inputs: x then x', a value per lane.
+    inputs: Vec<Lane>,
+    /// The models' outputs: the plant's A, B, C, then the model's.
+    outputs: Vec<Lane>,
+    /// The lanes' e, q, q', diff, tau_s, tau, w, d, z and the right-hand
+    /// side of A x'' = ... (then the solution x''), n each, in that order.
+    vectors: Vec<Lane>,
+    /// The inertia A (column-major), factorised in place.
+    a: Vec<Lane>,
+    /// Scratch for A^ - A and B^ - B.
+    dm: Vec<Lane>,
+}
+
+impl LaneScratch {
+    fn new(n: usize) -> LaneScratch {
+        let lanes = |len: usize| vec![[0.0; LANES]; len];
+        LaneScratch {
+            inputs: lanes(2 * n),
+            outputs: lanes(2 * (2 * n * n + n)),
+            vectors: lanes(LANE_VECTORS * n),
+            a: lanes(n * n),
+            dm: lanes(n * n),
+        }
+    }
+}
+
+/// Number of vectors in [`LaneWork::vectors`].
+const LANE_VECTORS: usize = 10;
+
+impl LaneWork {
+    /// The lane work of the robots `members` of `block` (block-local
+    /// indices, at most [`LANES`], with pairs of `pair`'s lane class).
+    fn new(
+        n: usize,
+        pair: &Arc<dyn ManipulatorPair>,
+        members: &[usize],
+        block: &[RobotSpec],
+    ) -> LaneWork {
+        let files: Vec<Workspace> = members
+            .iter()
+            .map(|&k| {
+                block[k]
+                    .pair
+                    .as_ref()
+                    .map_or_else(Workspace::default, |p| p.workspace())
+            })
+            .collect();
+        let files = std::array::from_fn(|l| &files[l.min(files.len() - 1)]);
+        let specs: [&RobotSpec; LANES] =
+            std::array::from_fn(|l| &block[members[l.min(members.len() - 1)]]);
+        let nn = n * n;
+        fn gains_of(r: &RobotSpec) -> [&DMatrix<f64>; 5] {
+            [&r.k, &r.ks, &r.h1, &r.h2, &r.j]
+        }
+        let gains = (0..5)
+            .flat_map(|g| {
+                (0..nn).map(move |k| {
+                    std::array::from_fn(|l| {
+                        gains_of(specs[l])[g]
+                            .as_slice()
+                            .get(k)
+                            .copied()
+                            .unwrap_or(f64::NAN)
+                    })
+                })
+            })
+            .collect();
+        LaneWork {
+            members: members.to_vec(),
+            pair: Arc::clone(pair),
+            disturbances: members
+                .iter()
+                .map(|&k| block[k].disturbance.clone())
+                .collect(),
+            models: pair.lane_workspace(files),
+            gains,
+        }
+    }
+}
 
 /// Up to this many neighbours per robot on average, a parallel evaluation
 /// is one pass in which each robot recomputes its neighbours' e (a few
@@ -474,6 +655,15 @@ pub struct ClosedLoop<'a> {
     sync: bool,
     n: usize,
     pub(crate) work: Vec<RobotWork>,
+    /// The lanes of each block of [`ROBOTS_PER_BLOCK`] robots.
+    blocks: Vec<BlockLanes>,
+    /// beta of every robot (n x n each, robot-major), read for the
+    /// neighbours' e in the one-pass evaluation.
+    betas: Vec<f64>,
+    /// The neighbours of every robot in one list: robot i's are
+    /// `neighbour_list[neighbour_start[i]..neighbour_start[i + 1]]`.
+    neighbour_list: Vec<usize>,
+    neighbour_start: Vec<usize>,
     /// e of every robot, robot-major: what each robot reads of its
     /// neighbours (eq. 11).
     e_all: Vec<f64>,
@@ -495,11 +685,38 @@ impl<'a> ClosedLoop<'a> {
         let n = net.joints();
         let parallel = steps_in_parallel(net);
         let degrees: usize = net.neighbours.iter().map(Vec::len).sum();
+        let blocks: Vec<BlockLanes> = net
+            .robots
+            .chunks(ROBOTS_PER_BLOCK)
+            .map(|block| BlockLanes::new(n, block))
+            .collect();
+        let work = net
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let k = i % ROBOTS_PER_BLOCK;
+                RobotWork::new(n, r, blocks[i / ROBOTS_PER_BLOCK].in_lanes(k))
+            })
+            .collect();
         ClosedLoop {
             net,
             sync: controller == Controller::Synchronised,
             n,
-            work: net.robots.iter().map(|r| RobotWork::new(n, r)).collect(),
+            work,
+            blocks,
+            betas: net
+                .robots
+                .iter()
+                .flat_map(|r| r.beta.as_slice().iter().copied())
+                .collect(),
+            neighbour_list: net.neighbours.iter().flatten().copied().collect(),
+            neighbour_start: std::iter::once(0)
+                .chain(net.neighbours.iter().scan(0, |end, list| {
+                    *end += list.len();
+                    Some(*end)
+                }))
+                .collect(),
             e_all: vec![0.0; n * net.robots.len()],
             xr: vec![0.0; n],
             dxr: vec![0.0; n],
@@ -558,21 +775,26 @@ impl<'a> ClosedLoop<'a> {
         }
         let reference = (&self.xr[..], &self.dxr[..], &self.ddxr[..]);
         let robots = &self.net.robots;
-        let neighbours = &self.net.neighbours;
+        let (list, start) = (&self.neighbour_list[..], &self.neighbour_start[..]);
+        let neighbours = |i: usize| &list[start[i]..start[i + 1]];
+        let betas = &self.betas[..];
         let sync = self.sync;
         if self.one_pass {
             // Errors, the neighbours' errors recomputed, the rest.
-            let step = |(i, (w, dy)): (usize, (&mut RobotWork, &mut [f64]))| {
-                let o = 2 * n * i;
-                robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
-                coupling_recomputed(w, robots, &neighbours[i], reference, y);
-                w.failure = robot_dynamics(w, &robots[i], sync, t, outputs, dy).err();
+            let step = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
+                let first = c * ROBOTS_PER_BLOCK;
+                for (k, w) in work.iter_mut().enumerate() {
+                    let o = 2 * n * (first + k);
+                    robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
+                    coupling_recomputed(w, betas, neighbours(first + k), reference, y);
+                }
+                block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
             self.work
-                .par_iter_mut()
-                .zip(dy.par_chunks_mut(2 * n))
+                .par_chunks_mut(ROBOTS_PER_BLOCK)
+                .zip(self.blocks.par_iter_mut())
+                .zip(dy.par_chunks_mut(2 * n * ROBOTS_PER_BLOCK))
                 .enumerate()
-                .with_min_len(ROBOTS_PER_TASK)
                 .for_each(step);
         } else {
             // Pass 1: errors (eq. 3) and the auxiliary q, q'.
@@ -585,7 +807,7 @@ impl<'a> ClosedLoop<'a> {
                     .par_iter_mut()
                     .zip(self.e_all.par_chunks_mut(n))
                     .enumerate()
-                    .with_min_len(ROBOTS_PER_TASK)
+                    .with_min_len(ROBOTS_PER_BLOCK)
                     .for_each(errors);
             } else {
                 self.work
@@ -596,27 +818,33 @@ impl<'a> ClosedLoop<'a> {
             }
             // Pass 2: coupling, torques and accelerations.
             let e_all = &self.e_all[..];
-            let dynamics = |(i, (w, dy)): (usize, (&mut RobotWork, &mut [f64]))| {
-                coupling(w, &neighbours[i], e_all);
-                w.failure = robot_dynamics(w, &robots[i], sync, t, outputs, dy).err();
+            let dynamics = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
+                let first = c * ROBOTS_PER_BLOCK;
+                for (k, w) in work.iter_mut().enumerate() {
+                    coupling(w, neighbours(first + k), e_all);
+                }
+                block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
             if self.parallel {
                 self.work
-                    .par_iter_mut()
-                    .zip(dy.par_chunks_mut(2 * n))
+                    .par_chunks_mut(ROBOTS_PER_BLOCK)
+                    .zip(self.blocks.par_iter_mut())
+                    .zip(dy.par_chunks_mut(2 * n * ROBOTS_PER_BLOCK))
                     .enumerate()
-                    .with_min_len(ROBOTS_PER_TASK)
                     .for_each(dynamics);
             } else {
                 self.work
-                    .iter_mut()
-                    .zip(dy.chunks_mut(2 * n))
+                    .chunks_mut(ROBOTS_PER_BLOCK)
+                    .zip(self.blocks.iter_mut())
+                    .zip(dy.chunks_mut(2 * n * ROBOTS_PER_BLOCK))
                     .enumerate()
                     .for_each(dynamics);
             }
         }
-        match self.work.iter_mut().find_map(|w| w.failure.take()) {
-            Some(failure) => Err(failure),
+        let failed = self.blocks.iter().position(|b| b.failed);
+        let first = failed.map_or(self.work.len(), |b| b * ROBOTS_PER_BLOCK);
+        match self.work[first..].iter_mut().find_map(|w| w.failure.take()) {
+            Some(failure) => Err(*failure),
             None => Ok(()),
         }
     }
@@ -767,11 +995,11 @@ fn coupling(w: &mut RobotWork, neighbours: &[usize], e_all: &[f64]) {
 }
 
 /// [`coupling`] with each e_j recomputed from robot j's block of the state
-/// `y` ([`tracking_error`]): the same values, without a pass that stores
-/// every robot's e first.
+/// `y` and its beta in `betas` ([`tracking_error`]): the same values,
+/// without a pass that stores every robot's e first.
 fn coupling_recomputed(
     w: &mut RobotWork,
-    robots: &[RobotSpec],
+    betas: &[f64],
     neighbours: &[usize],
     (xr, dxr, _): (&[f64], &[f64], &[f64]),
     y: &[f64],
@@ -787,7 +1015,7 @@ fn coupling_recomputed(
         diff.fill(0.0);
         for &j in neighbours {
             let o = 2 * n * j;
-            let beta = robots[j].beta.as_slice();
+            let beta = &betas[n * n * j..n * n * (j + 1)];
             tracking_error(n, beta, (xr, dxr), &y[o..o + 2 * n], xbar, ej);
             for k in 0..n {
                 diff[k] += ej[k] - e[k];
@@ -796,9 +1024,46 @@ fn coupling_recomputed(
     })
 }
 
-/// Pass 2 for one robot, after [`coupling`]: the torque (eq. 2, + eq. 11
-/// when `sync`), with `outputs` d and z (eqs. 4 and 7), and its block `dy`
-/// of the derivative (eq. 1).
+/// A block of robots as the evaluation's loops hand it over: their work,
+/// the block's lanes, and their blocks of the derivative.
+type Block<'a> = ((&'a mut [RobotWork], &'a mut BlockLanes), &'a mut [f64]);
+
+/// Pass 2 for a block of robots (`robots` from the block's first on),
+/// after [`coupling`]: the robots alone one by one ([`robot_dynamics`]),
+/// then each lane ([`lane_dynamics_n`]); each robot's failure into its
+/// work.
+fn block_dynamics(
+    work: &mut [RobotWork],
+    lanes: &mut BlockLanes,
+    robots: &[RobotSpec],
+    sync: bool,
+    t: f64,
+    outputs: bool,
+    dy: &mut [f64],
+) {
+    let n = work.first().map_or(1, |w| w.n);
+    for &k in &lanes.single {
+        let (w, block) = (&mut work[k], &mut dy[2 * n * k..2 * n * (k + 1)]);
+        w.failure = robot_dynamics(w, &robots[k], sync, t, outputs, block)
+            .err()
+            .map(Box::new);
+    }
+    let BlockLanes {
+        lanes: list,
+        scratch,
+        ..
+    } = lanes;
+    for lane in list.iter_mut() {
+        with_joints!(n, |n| lane_dynamics_n(
+            n, work, lane, scratch, robots, sync, t, outputs, dy
+        ))
+    }
+    lanes.failed = work.iter().any(|w| w.failure.is_some());
+}
+
+/// Pass 2 for one robot, after [`coupling`]: its models, the torque
+/// (eq. 2, + eq. 11 when `sync`), with `outputs` d and z (eqs. 4 and 7),
+/// and its block `dy` of the derivative (eq. 1).
 fn robot_dynamics(
     w: &mut RobotWork,
     r: &RobotSpec,
@@ -820,8 +1085,84 @@ fn robot_dynamics_n(
     outputs: bool,
     dy: &mut [f64],
 ) -> Result<(), SimulateError> {
+    robot_models(n, w, r);
+    robot_forces_n(n, w, r, sync, t, outputs)?;
+    let Parts { x, dx, a, rhs, .. } = Parts::split(&mut w.values, n);
+    if !cholesky_solve(n, a, rhs) {
+        return Err(solve_failure(r, t, x, dx));
+    }
+    dy[..n].copy_from_slice(dx);
+    dy[n..2 * n].copy_from_slice(rhs);
+    Ok(())
+}
+
+/// The plant's and the model's A, B, C of one robot at its x, x' into its
+/// work (its pair's joint evaluation, or the two separately).
+#[inline(always)]
+fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
     let Parts {
         x: xs,
+        dx: dxs,
+        a,
+        b,
+        c,
+        ah,
+        bh,
+        ch,
+        ..
+    } = Parts::split(&mut w.values, n);
+    let (xs, dxs) = (&*xs, &*dxs);
+    // `RobotWork::new` gives every robot evaluated alone its work areas.
+    let Some(own) = w.models.as_deref_mut() else {
+        return;
+    };
+    match (&r.pair, own.separate.as_mut()) {
+        (Some(pair), _) => pair.eval_pair_with(
+            &mut own.pair_ws,
+            xs,
+            dxs,
+            AbcMut { a, b, c },
+            AbcMut {
+                a: ah,
+                b: bh,
+                c: ch,
+            },
+        ),
+        (None, Some(m)) => {
+            r.model
+                .eval_with(&mut own.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
+            r.plant
+                .eval_with(&mut own.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
+            for (to, from) in [
+                (a, m.a.as_slice()),
+                (b, m.b.as_slice()),
+                (c, m.c.as_slice()),
+                (ah, m.ah.as_slice()),
+                (bh, m.bh.as_slice()),
+                (ch, m.ch.as_slice()),
+            ] {
+                to.copy_from_slice(from);
+            }
+        }
+        // `RobotWork::new` keeps the buffers of a robot without a pair.
+        (None, None) => {}
+    }
+}
+
+/// One robot's torques after its models and [`coupling`]: tau_s (eq. 11
+/// when `sync`), tau (eq. 2), its disturbance, with `outputs` d and z
+/// (eqs. 4 and 7), and the right-hand side `rhs` of A x'' = tau + w - B x'
+/// - C (eq. 1).
+#[inline(always)]
+fn robot_forces_n(
+    n: usize,
+    w: &mut RobotWork,
+    r: &RobotSpec,
+    sync: bool,
+    t: f64,
+    outputs: bool,
+) -> Result<(), SimulateError> {
+    let Parts {
         dx: dxs,
         e,
         q,
@@ -848,47 +1189,12 @@ fn robot_dynamics_n(
         ..
     } = Parts::split(&mut w.values, n);
     let (gain, ks, h1, h2, jw) = (&*gain, &*ks, &*h1, &*h2, &*jw);
-    let (xs, dxs, e, q, qd, diff) = (&*xs, &*dxs, &*e, &*q, &*qd, &*diff);
+    let (dxs, e, q, qd, diff) = (&*dxs, &*e, &*q, &*qd, &*diff);
+    let (a, b, c, ah, bh, ch) = (&*a, &*b, &*c, &*ah, &*bh, &*ch);
     ts.fill(0.0);
     if sync {
         mat_vec_add(n, ts, 1.0, ks, diff);
     }
-    match (&r.pair, w.separate.as_deref_mut()) {
-        (Some(pair), _) => pair.eval_pair_with(
-            &mut w.pair_ws,
-            xs,
-            dxs,
-            AbcMut {
-                a: &mut *a,
-                b: &mut *b,
-                c: &mut *c,
-            },
-            AbcMut {
-                a: &mut *ah,
-                b: &mut *bh,
-                c: &mut *ch,
-            },
-        ),
-        (None, Some(m)) => {
-            r.model
-                .eval_with(&mut w.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
-            r.plant
-                .eval_with(&mut w.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
-            for (to, from) in [
-                (&mut *a, m.a.as_slice()),
-                (&mut *b, m.b.as_slice()),
-                (&mut *c, m.c.as_slice()),
-                (&mut *ah, m.ah.as_slice()),
-                (&mut *bh, m.bh.as_slice()),
-                (&mut *ch, m.ch.as_slice()),
-            ] {
-                to.copy_from_slice(from);
-            }
-        }
-        // `RobotWork::new` keeps the buffers of a robot without a pair.
-        (None, None) => {}
-    }
-    let (b, c, ah, bh, ch) = (&*b, &*c, &*ah, &*bh, &*ch);
     // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
     for k in 0..n {
         tau[k] = ch[k] + ts[k];
@@ -934,27 +1240,199 @@ fn robot_dynamics_n(
         rhs[k] = tau[k] + dist[k] - c[k];
     }
     mat_vec_add(n, rhs, -1.0, b, dxs);
-    if !cholesky_solve(n, a, rhs) {
-        // A stage state that already blew up is a divergence, not a
-        // modelling error.
-        let bad = xs.iter().chain(dxs).find(|v| !v.is_finite());
-        if let Some(&value) = bad {
-            return Err(SimulateError::Diverged {
-                robot: r.name.clone(),
-                time: t,
-                quantity: "state within a step".to_string(),
-                value,
-                bound: f64::INFINITY,
-            });
-        }
-        return Err(SimulateError::InertiaNotPositiveDefinite {
+    Ok(())
+}
+
+/// Why the inertia system of a robot at `(x, x')` has no solution: a
+/// stage state that already blew up is a divergence, not a modelling
+/// error.
+fn solve_failure(r: &RobotSpec, t: f64, xs: &[f64], dxs: &[f64]) -> SimulateError {
+    match xs.iter().chain(dxs).find(|v| !v.is_finite()) {
+        Some(&value) => SimulateError::Diverged {
             robot: r.name.clone(),
             time: t,
-        });
+            quantity: "state within a step".to_string(),
+            value,
+            bound: f64::INFINITY,
+        },
+        None => SimulateError::InertiaNotPositiveDefinite {
+            robot: r.name.clone(),
+            time: t,
+        },
     }
-    dy[..n].copy_from_slice(dxs);
-    dy[n..2 * n].copy_from_slice(rhs);
-    Ok(())
+}
+
+/// [`robot_dynamics_n`] for the robots of a lane (`work`, `robots` and
+/// `dy` those of its block): their disturbances robot by robot, then
+/// their models in one lane evaluation, their torques lane by lane and
+/// their inertia systems in one lane solve, then each robot's tau_s, tau
+/// (with `outputs` d and z) and block of `dy`, or its failure. Each robot
+/// gets exactly the operations of [`robot_dynamics_n`], so the same
+/// values. Every lane vector is built whole from the robots' values (not
+/// lane by lane into memory), so that reading it back is not stalled by
+/// narrower stores still in flight.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn lane_dynamics_n(
+    n: usize,
+    work: &mut [RobotWork],
+    lane: &mut LaneWork,
+    scratch: &mut LaneScratch,
+    robots: &[RobotSpec],
+    sync: bool,
+    t: f64,
+    outputs: bool,
+    dy: &mut [f64],
+) {
+    let (nn, m) = (n * n, 2 * n * n + n);
+    let LaneWork {
+        members,
+        pair,
+        disturbances,
+        models,
+        gains,
+    } = lane;
+    let LaneScratch {
+        inputs,
+        outputs: abc,
+        vectors,
+        a,
+        dm,
+    } = scratch;
+    let members = &members[..members.len().min(LANES)];
+    let Some(&last) = members.last() else {
+        return;
+    };
+    for (&k, disturbance) in members.iter().zip(&*disturbances) {
+        let Parts { w: dist, .. } = Parts::split(&mut work[k].values, n);
+        match disturbance {
+            Some(d) => d.eval(t, dist),
+            None => dist.fill(0.0),
+        }
+        let failure = dist.iter().position(|v| !v.is_finite()).map(|joint| {
+            SimulateError::DisturbanceNotFinite {
+                robot: robots[k].name.clone(),
+                time: t,
+                joint: joint + 1,
+                value: dist[joint],
+            }
+        });
+        work[k].failure = failure.map(Box::new);
+    }
+    let (inputs, abc) = (&mut inputs[..2 * n], &mut abc[..2 * m]);
+    let (vectors, a, dm) = (
+        &mut vectors[..LANE_VECTORS * n],
+        &mut a[..nn],
+        &mut dm[..nn],
+    );
+    let (e, rest) = vectors.split_at_mut(n);
+    let (q, rest) = rest.split_at_mut(n);
+    let (qd, rest) = rest.split_at_mut(n);
+    let (diff, rest) = rest.split_at_mut(n);
+    let (ts, rest) = rest.split_at_mut(n);
+    let (tau, rest) = rest.split_at_mut(n);
+    let (dist, rest) = rest.split_at_mut(n);
+    let (d, rest) = rest.split_at_mut(n);
+    let (z, rhs) = rest.split_at_mut(n);
+    {
+        // spare lanes repeat the last robot
+        let rows: [&[f64]; LANES] =
+            std::array::from_fn(|l| &work[members.get(l).copied().unwrap_or(last)].values[..]);
+        let lane_of =
+            |rank: usize, j: usize| -> Lane { std::array::from_fn(|l| rows[l][rank * n + j]) };
+        for j in 0..n {
+            inputs[j] = lane_of(X, j);
+            inputs[n + j] = lane_of(DX, j);
+            e[j] = lane_of(E, j);
+            q[j] = lane_of(Q, j);
+            qd[j] = lane_of(QD, j);
+            diff[j] = lane_of(DIFF, j);
+            dist[j] = lane_of(W, j);
+        }
+    }
+    pair.eval_lanes_with(models, inputs, abc);
+    let (e, q, qd, diff, dist) = (&*e, &*q, &*qd, &*diff, &*dist);
+    let (plant, model) = abc.split_at(m);
+    let (pa, rest) = plant.split_at(nn);
+    let (pb, pc) = rest.split_at(nn);
+    let (ah, rest) = model.split_at(nn);
+    let (bh, ch) = rest.split_at(nn);
+    let gains = &gains[..5 * nn];
+    let (gain, rest) = gains.split_at(nn);
+    let (ks, rest) = rest.split_at(nn);
+    let (h1, rest) = rest.split_at(nn);
+    let (h2, jw) = rest.split_at(nn);
+    ts.fill([0.0; LANES]);
+    if sync {
+        lane_mat_vec_add(n, ts, 1.0, ks, diff);
+    }
+    // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
+    for k in 0..n {
+        tau[k] = std::array::from_fn(|l| ch[k][l] + ts[k][l]);
+    }
+    lane_mat_vec_add(n, tau, 1.0, ah, qd);
+    lane_mat_vec_add(n, tau, 1.0, bh, q);
+    lane_mat_vec_add(n, tau, -1.0, gain, e);
+    if outputs {
+        // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
+        for k in 0..n {
+            d[k] = std::array::from_fn(|l| dist[k][l] + (ch[k][l] - pc[k][l]));
+        }
+        for k in 0..nn {
+            dm[k] = std::array::from_fn(|l| ah[k][l] - pa[k][l]);
+        }
+        lane_mat_vec_add(n, d, 1.0, dm, qd);
+        for k in 0..nn {
+            dm[k] = std::array::from_fn(|l| bh[k][l] - pb[k][l]);
+        }
+        lane_mat_vec_add(n, d, 1.0, dm, q);
+        // z = H1 e + H2 sum_j (e_i - e_j) + J u, u = tau_s (eq. 7)
+        z.fill([0.0; LANES]);
+        lane_mat_vec_add(n, z, 1.0, h1, e);
+        lane_mat_vec_add(n, z, -1.0, h2, diff);
+        lane_mat_vec_add(n, z, 1.0, jw, ts);
+    }
+    // A x'' = tau + w - B x' - C (eq. 1)
+    for k in 0..n {
+        rhs[k] = std::array::from_fn(|l| tau[k][l] + dist[k][l] - pc[k][l]);
+    }
+    lane_mat_vec_add(n, rhs, -1.0, pb, &inputs[n..]);
+    a.copy_from_slice(pa);
+    let solved = cholesky_solve_lanes(n, a, rhs);
+    for (l, &k) in members.iter().enumerate() {
+        let w = &mut work[k];
+        let Parts {
+            x,
+            dx,
+            ts: robot_ts,
+            tau: robot_tau,
+            d: robot_d,
+            z: robot_z,
+            ..
+        } = Parts::split(&mut w.values, n);
+        for j in 0..n {
+            robot_ts[j] = ts[j][l];
+            robot_tau[j] = tau[j][l];
+        }
+        if outputs {
+            for j in 0..n {
+                robot_d[j] = d[j][l];
+                robot_z[j] = z[j][l];
+            }
+        }
+        if w.failure.is_some() {
+            continue;
+        }
+        if !solved[l] {
+            w.failure = Some(Box::new(solve_failure(&robots[k], t, x, dx)));
+            continue;
+        }
+        let block = &mut dy[2 * n * k..2 * n * (k + 1)];
+        block[..n].copy_from_slice(dx);
+        for j in 0..n {
+            block[n + j] = rhs[j][l];
+        }
+    }
 }
 
 impl OdeSystem for ClosedLoop<'_> {
