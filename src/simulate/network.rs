@@ -15,8 +15,8 @@
 //! instead of two. The reference is evaluated once per distinct time (the
 //! two middle stages of an RK4 step share theirs).
 //!
-//! The robots are evaluated in blocks of [`ROBOTS_PER_BLOCK`] consecutive
-//! ones (the unit of parallel work). Within a block, robots of one lane
+//! The robots are evaluated in blocks of consecutive ones
+//! ([`robots_per_block`], the unit of parallel work). Within a block, robots of one lane
 //! class ([`ManipulatorPair::lane_class`], e.g. the arms of a fleet whose
 //! compiled models run one program) are evaluated [`LANES`] at a time:
 //! their models in one lane evaluation and their inertia systems in one
@@ -488,10 +488,29 @@ pub(crate) fn steps_in_parallel(net: &Network) -> bool {
     net.robots.len() >= PARALLEL_MIN_ROBOTS && rayon::current_num_threads() > 1
 }
 
-/// Robots per block: the unit of parallel work (rayon splits no finer),
-/// and the robots among which lanes of one class are formed (a block
-/// holds a few robots of each of a fleet's few programs).
-const ROBOTS_PER_BLOCK: usize = 32;
+/// The fewest robots per block ([`robots_per_block`]).
+const MIN_ROBOTS_PER_BLOCK: usize = 32;
+
+/// The most robots per block ([`robots_per_block`]).
+const MAX_ROBOTS_PER_BLOCK: usize = 128;
+
+/// The fewest blocks per thread a large network is cut into
+/// ([`robots_per_block`]), so that rayon can balance the threads.
+const BLOCKS_PER_THREAD: usize = 4;
+
+/// Robots per block of a network of `robots` on `threads` threads: the
+/// unit of parallel work (rayon splits no finer), and the robots among
+/// which lanes of one class are formed. A fleet's few programs are
+/// scattered over its members, so a larger block fills more of its lanes
+/// (on ring-1000, blocks of 128 instead of 32 simulate in 1.23 s instead of
+/// 1.35 s, docs/simulate.md), but a network must keep
+/// [`BLOCKS_PER_THREAD`] blocks per thread: between
+/// [`MIN_ROBOTS_PER_BLOCK`] and [`MAX_ROBOTS_PER_BLOCK`]. Each lane does
+/// exactly its robot's operations, so the size changes no value.
+fn robots_per_block(robots: usize, threads: usize) -> usize {
+    (robots / (BLOCKS_PER_THREAD * threads.max(1)))
+        .clamp(MIN_ROBOTS_PER_BLOCK, MAX_ROBOTS_PER_BLOCK)
+}
 
 /// The lanes of one block: its robots grouped by lane class, up to
 /// [`LANES`] per lane, and the robots evaluated one by one (no lane class,
@@ -655,7 +674,9 @@ pub struct ClosedLoop<'a> {
     sync: bool,
     n: usize,
     pub(crate) work: Vec<RobotWork>,
-    /// The lanes of each block of [`ROBOTS_PER_BLOCK`] robots.
+    /// Robots per block ([`robots_per_block`]).
+    block: usize,
+    /// The lanes of each block of `block` robots.
     blocks: Vec<BlockLanes>,
     /// beta of every robot (n x n each, robot-major), read for the
     /// neighbours' e in the one-pass evaluation.
@@ -685,25 +706,24 @@ impl<'a> ClosedLoop<'a> {
         let n = net.joints();
         let parallel = steps_in_parallel(net);
         let degrees: usize = net.neighbours.iter().map(Vec::len).sum();
+        let block = robots_per_block(net.robots.len(), rayon::current_num_threads());
         let blocks: Vec<BlockLanes> = net
             .robots
-            .chunks(ROBOTS_PER_BLOCK)
+            .chunks(block)
             .map(|block| BlockLanes::new(n, block))
             .collect();
         let work = net
             .robots
             .iter()
             .enumerate()
-            .map(|(i, r)| {
-                let k = i % ROBOTS_PER_BLOCK;
-                RobotWork::new(n, r, blocks[i / ROBOTS_PER_BLOCK].in_lanes(k))
-            })
+            .map(|(i, r)| RobotWork::new(n, r, blocks[i / block].in_lanes(i % block)))
             .collect();
         ClosedLoop {
             net,
             sync: controller == Controller::Synchronised,
             n,
             work,
+            block,
             blocks,
             betas: net
                 .robots
@@ -779,10 +799,11 @@ impl<'a> ClosedLoop<'a> {
         let neighbours = |i: usize| &list[start[i]..start[i + 1]];
         let betas = &self.betas[..];
         let sync = self.sync;
+        let block = self.block;
         if self.one_pass {
             // Errors, the neighbours' errors recomputed, the rest.
             let step = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
-                let first = c * ROBOTS_PER_BLOCK;
+                let first = c * block;
                 for (k, w) in work.iter_mut().enumerate() {
                     let o = 2 * n * (first + k);
                     robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
@@ -791,9 +812,9 @@ impl<'a> ClosedLoop<'a> {
                 block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
             self.work
-                .par_chunks_mut(ROBOTS_PER_BLOCK)
+                .par_chunks_mut(block)
                 .zip(self.blocks.par_iter_mut())
-                .zip(dy.par_chunks_mut(2 * n * ROBOTS_PER_BLOCK))
+                .zip(dy.par_chunks_mut(2 * n * block))
                 .enumerate()
                 .for_each(step);
         } else {
@@ -807,7 +828,7 @@ impl<'a> ClosedLoop<'a> {
                     .par_iter_mut()
                     .zip(self.e_all.par_chunks_mut(n))
                     .enumerate()
-                    .with_min_len(ROBOTS_PER_BLOCK)
+                    .with_min_len(block)
                     .for_each(errors);
             } else {
                 self.work
@@ -819,7 +840,7 @@ impl<'a> ClosedLoop<'a> {
             // Pass 2: coupling, torques and accelerations.
             let e_all = &self.e_all[..];
             let dynamics = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
-                let first = c * ROBOTS_PER_BLOCK;
+                let first = c * block;
                 for (k, w) in work.iter_mut().enumerate() {
                     coupling(w, neighbours(first + k), e_all);
                 }
@@ -827,22 +848,22 @@ impl<'a> ClosedLoop<'a> {
             };
             if self.parallel {
                 self.work
-                    .par_chunks_mut(ROBOTS_PER_BLOCK)
+                    .par_chunks_mut(block)
                     .zip(self.blocks.par_iter_mut())
-                    .zip(dy.par_chunks_mut(2 * n * ROBOTS_PER_BLOCK))
+                    .zip(dy.par_chunks_mut(2 * n * block))
                     .enumerate()
                     .for_each(dynamics);
             } else {
                 self.work
-                    .chunks_mut(ROBOTS_PER_BLOCK)
+                    .chunks_mut(block)
                     .zip(self.blocks.iter_mut())
-                    .zip(dy.chunks_mut(2 * n * ROBOTS_PER_BLOCK))
+                    .zip(dy.chunks_mut(2 * n * block))
                     .enumerate()
                     .for_each(dynamics);
             }
         }
         let failed = self.blocks.iter().position(|b| b.failed);
-        let first = failed.map_or(self.work.len(), |b| b * ROBOTS_PER_BLOCK);
+        let first = failed.map_or(self.work.len(), |b| b * block);
         match self.work[first..].iter_mut().find_map(|w| w.failure.take()) {
             Some(failure) => Err(*failure),
             None => Ok(()),
@@ -1530,5 +1551,21 @@ mod tests {
             assert!((&wz - z12).norm() < 1e-9, "robot {i}: z");
             assert!((&wts - &r.ks * (-&sum)).norm() < 1e-12, "robot {i}: eq. 11");
         }
+    }
+
+    #[test]
+    fn blocks_grow_with_the_network_but_keep_every_thread_busy() {
+        // Small networks keep the smallest block.
+        assert_eq!(robots_per_block(100, 2), MIN_ROBOTS_PER_BLOCK);
+        // Ring-1000 on two threads: 8 blocks of 125.
+        assert_eq!(robots_per_block(1000, 2), 125);
+        // Fleets of thousands stop at the largest block.
+        assert_eq!(robots_per_block(10_000, 2), MAX_ROBOTS_PER_BLOCK);
+        // More threads, smaller blocks (4 per thread), never below the
+        // smallest: 1,000 / 32 would be 31.
+        assert_eq!(robots_per_block(1000, 8), MIN_ROBOTS_PER_BLOCK);
+        assert_eq!(robots_per_block(2048, 8), 64);
+        // A thread count of 0 (never reported by rayon) counts as one.
+        assert_eq!(robots_per_block(1000, 0), MAX_ROBOTS_PER_BLOCK);
     }
 }
