@@ -3,16 +3,22 @@
 //! `PARALLEL_MIN_ROBOTS`, so its closed loop is evaluated in parallel)
 //! simulated in rayon pools of 1, 2 and 3 threads gives the same bytes of
 //! `Comparison` JSON (both loops, every pair and robot metric), and the same
-//! trajectory CSV.
+//! trajectory CSV; and a 512-arm ring, whose blocks (the unit of parallel
+//! work, within which lanes form) hold 128, 64 and 42 robots on 1, 2 and 3
+//! threads, gives the same bytes too.
 
 use nalgebra::DMatrix;
 use syncc::simulate::{compare, CsvSink, Network, SimConfig, PARALLEL_MIN_ROBOTS};
 
-/// The fleet-ring example's network with a fixed synchronising gain.
-fn fleet_ring() -> Network {
+/// The fleet-ring example's network with `members` arms (the example has
+/// 120) and a fixed synchronising gain.
+fn fleet_ring(members: usize) -> Network {
+    let source = include_str!("../examples/fleet-ring.sync");
+    assert!(source.contains("fleet arm[120]"));
+    let source = source.replace("fleet arm[120]", &format!("fleet arm[{members}]"));
     let (_, checked) = syncc::check::check_text(
         "fleet-ring.sync",
-        include_str!("../examples/fleet-ring.sync"),
+        &source,
         &syncc::source::MemoryFiles::default(),
     );
     let scenario = match checked.map(|c| c.scenario) {
@@ -56,7 +62,7 @@ fn run(net: &Network, cfg: &SimConfig, threads: usize, csv: bool) -> (String, Ve
 
 #[test]
 fn results_are_identical_for_any_thread_count() {
-    let net = fleet_ring();
+    let net = fleet_ring(120);
     assert!(net.robots.len() >= PARALLEL_MIN_ROBOTS);
     let cfg = SimConfig {
         duration: 0.05,
@@ -74,5 +80,21 @@ fn results_are_identical_for_any_thread_count() {
             parallel_runs == one,
             "{threads} threads, loops in parallel: the metrics differ"
         );
+    }
+}
+
+#[test]
+fn results_are_identical_for_any_block_size() {
+    let net = fleet_ring(512);
+    let cfg = SimConfig {
+        duration: 0.02,
+        every: 5,
+        ..SimConfig::default()
+    };
+    let (one, _) = run(&net, &cfg, 1, false);
+    assert!(one.contains("\"mse\"") && one.contains("arm[511]"));
+    for threads in [2, 3] {
+        let (many, _) = run(&net, &cfg, threads, false);
+        assert!(many == one, "{threads} threads: the metrics differ");
     }
 }
