@@ -1223,18 +1223,7 @@ fn robot_forces_n(
     mat_vec_add(n, tau, 1.0, ah, qd);
     mat_vec_add(n, tau, 1.0, bh, q);
     mat_vec_add(n, tau, -1.0, gain, e);
-    match &r.disturbance {
-        Some(d) => d.eval(t, dist),
-        None => dist.fill(0.0),
-    }
-    if let Some(k) = dist.iter().position(|v| !v.is_finite()) {
-        return Err(SimulateError::DisturbanceNotFinite {
-            robot: r.name.clone(),
-            time: t,
-            joint: k + 1,
-            value: dist[k],
-        });
-    }
+    disturbance_at(r.disturbance.as_ref(), &r.name, t, dist)?;
     if outputs {
         // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
         for k in 0..n {
@@ -1262,6 +1251,29 @@ fn robot_forces_n(
     }
     mat_vec_add(n, rhs, -1.0, b, dxs);
     Ok(())
+}
+
+/// The disturbance w of robot `robot` at `t` into `dist` (zero without
+/// one), or why it cannot drive the plant: a value that is not finite.
+fn disturbance_at(
+    disturbance: Option<&Arc<dyn Disturbance>>,
+    robot: &str,
+    t: f64,
+    dist: &mut [f64],
+) -> Result<(), SimulateError> {
+    match disturbance {
+        Some(d) => d.eval(t, dist),
+        None => dist.fill(0.0),
+    }
+    match dist.iter().position(|v| !v.is_finite()) {
+        Some(k) => Err(SimulateError::DisturbanceNotFinite {
+            robot: robot.to_owned(),
+            time: t,
+            joint: k + 1,
+            value: dist[k],
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Why the inertia system of a robot at `(x, x')` has no solution: a
@@ -1326,19 +1338,9 @@ fn lane_dynamics_n(
     };
     for (&k, disturbance) in members.iter().zip(&*disturbances) {
         let Parts { w: dist, .. } = Parts::split(&mut work[k].values, n);
-        match disturbance {
-            Some(d) => d.eval(t, dist),
-            None => dist.fill(0.0),
-        }
-        let failure = dist.iter().position(|v| !v.is_finite()).map(|joint| {
-            SimulateError::DisturbanceNotFinite {
-                robot: robots[k].name.clone(),
-                time: t,
-                joint: joint + 1,
-                value: dist[joint],
-            }
-        });
-        work[k].failure = failure.map(Box::new);
+        work[k].failure = disturbance_at(disturbance.as_ref(), &robots[k].name, t, dist)
+            .err()
+            .map(Box::new);
     }
     let (inputs, abc) = (&mut inputs[..2 * n], &mut abc[..2 * m]);
     let (vectors, a, dm) = (
