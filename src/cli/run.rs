@@ -10,7 +10,7 @@
 
 use super::output;
 use super::stdout;
-use super::target::{FolderKind, Target};
+use super::target::{FolderKind, FolderStaging, Target};
 use super::{Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -128,13 +128,14 @@ pub fn run(
     // side when the CSV allows (output::loops_side_by_side): the
     // tracking-only loop, which needs no gains, starts beside the solve.
     let summarised = prepared.scenario.robots.len() > report::LARGE_FLEET;
-    let render_programs = |programs: &[&lmi::LmiProgram]| {
+    // The LMI files rendered and written into the staged folder, timed.
+    let write_programs = |staged: &mut FolderStaging, programs: &[&lmi::LmiProgram]| {
         let rendering = Instant::now();
         let files: Vec<(String, Vec<u8>)> = report::program_files(programs)
             .into_iter()
             .map(|f| (f.name, f.contents))
             .collect();
-        (files, rendering.elapsed())
+        (staged.write_all(&files, Vec::new()), rendering.elapsed())
     };
     let solved = std::sync::OnceLock::new();
     let (simulated, early) = if !summarised
@@ -150,12 +151,8 @@ pub fn run(
                 || {
                     let solutions = solved.get_or_init(|| solve_stage(&mut timings));
                     let solutions = solutions.as_ref().map_err(|code| *code)?;
-                    let programs: Vec<&lmi::LmiProgram> =
-                        solutions.iter().flatten().map(|s| &s.program).collect();
-                    let early = scope.spawn(move || {
-                        let (files, elapsed) = render_programs(&programs);
-                        (staged.write_all(&files, Vec::new()), elapsed)
-                    });
+                    let programs = programs_of(solutions);
+                    let early = scope.spawn(move || write_programs(staged, &programs));
                     let gains = pipeline::gains_or_zero(prepared, solutions);
                     Ok((gains, (early, Instant::now())))
                 },
@@ -181,8 +178,7 @@ pub fn run(
             Ok(s) => s,
             Err(code) => return *code,
         };
-        let programs: Vec<&lmi::LmiProgram> =
-            solutions.iter().flatten().map(|s| &s.program).collect();
+        let programs = programs_of(solutions);
         // A robot whose LMIs gave no gains (infeasible, solver failure) is
         // simulated without the synchronising term (Ks = 0) and flagged in
         // every output; the run still exits with EXIT_LMI.
@@ -190,12 +186,8 @@ pub fn run(
         let started = Instant::now();
         let (staged, programs_ref) = (&mut staging, &programs);
         let (simulated, early) = std::thread::scope(|scope| {
-            let early = (!summarised).then(|| {
-                scope.spawn(move || {
-                    let (files, elapsed) = render_programs(programs_ref);
-                    (staged.write_all(&files, Vec::new()), elapsed)
-                })
-            });
+            let early =
+                (!summarised).then(|| scope.spawn(move || write_programs(staged, programs_ref)));
             let simulated = output::run_simulation(
                 prepared,
                 &gains,
@@ -217,7 +209,7 @@ pub fn run(
             message: "the solve did not run".to_owned(),
         });
     };
-    let programs: Vec<&lmi::LmiProgram> = solutions.iter().flatten().map(|s| &s.program).collect();
+    let programs = programs_of(solutions);
     let (comparison, figures) = match simulated {
         Ok((c, figures)) => (c, figures),
         Err(error) => {
@@ -315,6 +307,11 @@ pub fn run(
         if certified { 0 } else { EXIT_LMI },
         report.options,
     )
+}
+
+/// The programs of the robots whose LMIs were built, in robot order.
+fn programs_of(solutions: &[SolveResult]) -> Vec<&lmi::LmiProgram> {
+    solutions.iter().flatten().map(|s| &s.program).collect()
 }
 
 /// One pair's line of the summary: both MSEs and the change.
