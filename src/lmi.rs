@@ -23,9 +23,9 @@ pub mod solve;
 pub mod standard;
 
 pub use emit::{
-    parse_sdpa, problems_json, problems_sdpa, problems_text, program_json, program_sdpa,
-    program_text, programs_json, programs_sdpa, programs_text, stage_json, stage_sdpa, stage_text,
-    ProblemPrograms,
+    parse_sdpa, problems_json, problems_json_text, problems_sdpa, problems_text, program_json,
+    program_sdpa, program_text, programs_json, programs_json_text, programs_sdpa, programs_text,
+    stage_json, stage_sdpa, stage_text, ProblemPrograms,
 };
 pub use error::{LmiError, SolverFailure};
 pub use input::{

@@ -376,7 +376,7 @@ pub fn page_files(report: &Report, runs: &[&Trajectory]) -> Vec<ReportFile> {
 pub fn program_files<P: Borrow<LmiProgram>>(programs: &[P]) -> Vec<ReportFile> {
     let mut files = vec![
         file("lmi.txt", lmi::programs_text(programs)),
-        file("lmi.json", programs_json_text(programs)),
+        file("lmi.json", lmi::programs_json_text(programs)),
     ];
     files.extend(
         lmi::programs_sdpa(programs)
@@ -384,34 +384,6 @@ pub fn program_files<P: Borrow<LmiProgram>>(programs: &[P]) -> Vec<ReportFile> {
             .map(|(name, contents)| file(&name, contents)),
     );
     files
-}
-
-/// `lmi.json` of `programs`, the text of
-/// `pretty_json(&lmi::programs_json(programs))`, built one robot at a time:
-/// only one robot's JSON tree is in memory at once (`syncc run` renders it
-/// beside the simulation). Each robot's entry is cut from the document of
-/// that robot alone, where it stands at the same depth, hence in the same
-/// text; the whole document is rendered at once should the cut not match.
-fn programs_json_text<P: Borrow<LmiProgram>>(programs: &[P]) -> String {
-    const HEAD: &str = "{\n  \"robots\": [\n";
-    const TAIL: &str = "\n  ]\n}\n";
-    let whole = || pretty_json(&lmi::programs_json(programs));
-    if programs.is_empty() {
-        return whole();
-    }
-    let mut out = String::from(HEAD);
-    for (i, program) in programs.iter().enumerate() {
-        let one = pretty_json(&lmi::programs_json(std::slice::from_ref(program)));
-        let Some(entry) = one.strip_prefix(HEAD).and_then(|e| e.strip_suffix(TAIL)) else {
-            return whole();
-        };
-        if i > 0 {
-            out.push_str(",\n");
-        }
-        out.push_str(entry);
-    }
-    out.push_str(TAIL);
-    out
 }
 
 /// The LMI files of a summarised report: each distinct problem's programs
@@ -443,7 +415,7 @@ fn problem_files<P: Borrow<LmiProgram>>(report: &Report, programs: &[P]) -> Vec<
         file("lmi.txt", lmi::problems_text(&problems, &report.source)),
         file(
             "lmi.json",
-            pretty_json(&lmi::problems_json(&problems, &report.source)),
+            lmi::problems_json_text(&problems, &report.source),
         ),
     ];
     files.extend(

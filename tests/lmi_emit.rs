@@ -103,6 +103,51 @@ fn sdpa_parse_errors_name_the_line() {
     );
 }
 
+/// `pretty_json` of a JSON tree: sorted keys, two-space indent, a final newline.
+fn tree_text(value: &serde_json::Value) -> String {
+    serde_json::to_string_pretty(value).expect("a JSON value prints") + "\n"
+}
+
+#[test]
+fn json_text_written_from_the_programs_is_the_sorted_tree_text() {
+    // every goal kind, fixed matrices, vertices and atoms, a missing stage 2
+    let stages = programs();
+    let lmi_programs: Vec<LmiProgram> = stages
+        .iter()
+        .enumerate()
+        .map(|(k, s)| LmiProgram {
+            robot: format!("arm[{k}]"),
+            stage1: s.clone(),
+            stage2: (k % 2 == 0).then(|| stages[stages.len() - 1 - k].clone()),
+        })
+        .collect();
+    for n in 0..=lmi_programs.len() {
+        let programs = &lmi_programs[..n];
+        assert_eq!(
+            programs_json_text(programs),
+            tree_text(&programs_json(programs)),
+            "{n} programs"
+        );
+    }
+    let robots: Vec<String> = vec!["arm[0]".into(), "arm[3]".into()];
+    let problems = [
+        ProblemPrograms {
+            number: 1,
+            robots: &robots,
+            program: Some(&lmi_programs[0]),
+        },
+        ProblemPrograms {
+            number: 2,
+            robots: &robots[1..],
+            program: None,
+        },
+    ];
+    assert_eq!(
+        problems_json_text(&problems, "ring.sync"),
+        tree_text(&problems_json(&problems, "ring.sync"))
+    );
+}
+
 #[test]
 fn program_json_structure() {
     let arm = common::paper_arm("arm1", [10.0, 12.0]);

@@ -151,7 +151,7 @@ pub fn lmi(prepared: &Prepared, request: &LmiRequest<'_>, report: &Report) -> u8
             })
             .collect::<Vec<_>>()
             .join("\n"),
-        LmiFormat::Json => syncc::report::pretty_json(&lmi::programs_json(&programs)),
+        LmiFormat::Json => lmi::programs_json_text(&programs),
         LmiFormat::Sdpa => {
             let files = lmi::programs_sdpa(&programs);
             if let Some(folder) = &target {

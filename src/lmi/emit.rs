@@ -5,7 +5,9 @@ use std::borrow::Borrow;
 use std::fmt::Write;
 
 use nalgebra::DMatrix;
-use serde_json::{json, Value};
+use serde::ser::{SerializeStruct, Serializer};
+use serde::Serialize;
+use serde_json::Value;
 
 use super::error::LmiError;
 use super::program::{LmiProgram, StageGoal, StageProgram};
@@ -103,87 +105,199 @@ pub fn program_text(p: &LmiProgram) -> String {
     o
 }
 
-fn rows(m: &DMatrix<f64>) -> Value {
-    Value::Array(
-        (0..m.nrows())
-            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)] + 0.0)).collect()))
-            .collect(),
-    )
+/// A matrix as JSON rows, negative zeros written as `0`.
+struct Rows<'a>(&'a DMatrix<f64>);
+
+impl Serialize for Rows<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        struct Row<'a>(&'a DMatrix<f64>, usize);
+        impl Serialize for Row<'_> {
+            fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                let Row(m, i) = *self;
+                serializer.collect_seq((0..m.ncols()).map(|j| m[(i, j)] + 0.0))
+            }
+        }
+        let m = self.0;
+        serializer.collect_seq((0..m.nrows()).map(|i| Row(m, i)))
+    }
 }
 
-fn goal_json(g: StageGoal) -> Value {
-    match g {
-        StageGoal::MaxSlack { cap } => json!({"kind": "max_slack", "cap": cap}),
-        StageGoal::MinGamma2 => json!({"kind": "min_gamma2"}),
-        StageGoal::MaxGain { cap } => json!({"kind": "max_gain", "cap": cap}),
-        StageGoal::None => json!({"kind": "none"}),
+/// A slice written as a JSON array of its items' views.
+struct Each<'a, T, V>(&'a [T], fn(&'a T) -> V);
+
+impl<'a, T, V: Serialize> Serialize for Each<'a, T, V> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.0.iter().map(self.1))
     }
+}
+
+// The JSON views below borrow the program and serialise it directly, with
+// no `Value` tree in between. Their fields are declared in the sorted order
+// of their keys, which is the order a `serde_json::Value` object (a sorted
+// map) prints them in: `*_json` (the tree) and `*_json_text` (the direct
+// text) give the same document (tested in `tests/lmi_emit.rs`).
+
+#[derive(Serialize)]
+struct GoalJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cap: Option<f64>,
+    kind: &'static str,
+}
+
+impl GoalJson {
+    fn of(goal: StageGoal) -> GoalJson {
+        let (kind, cap) = match goal {
+            StageGoal::MaxSlack { cap } => ("max_slack", Some(cap)),
+            StageGoal::MinGamma2 => ("min_gamma2", None),
+            StageGoal::MaxGain { cap } => ("max_gain", Some(cap)),
+            StageGoal::None => ("none", None),
+        };
+        GoalJson { cap, kind }
+    }
+}
+
+#[derive(Serialize)]
+struct NamedJson<'a, V> {
+    name: &'a str,
+    value: V,
+}
+
+#[derive(Serialize)]
+struct CoeffJson<'a> {
+    index: usize,
+    matrix: Rows<'a>,
+    unknown: Option<&'a str>,
+}
+
+#[derive(Serialize)]
+struct LmiJson<'a> {
+    #[serde(rename = "F")]
+    coeffs: Vec<CoeffJson<'a>>,
+    #[serde(rename = "F0")]
+    f0: Rows<'a>,
+    atom_values: Each<'a, (String, f64), NamedJson<'a, f64>>,
+    block_size: usize,
+    blocks: usize,
+    eq: &'static str,
+    margin: f64,
+    sense: &'static str,
+    size: usize,
+    small_form_of: Option<usize>,
+    vertex: Option<usize>,
+}
+
+#[derive(Serialize)]
+struct StageJson<'a> {
+    fixed: Each<'a, (String, DMatrix<f64>), NamedJson<'a, Rows<'a>>>,
+    goal: GoalJson,
+    lmis: Vec<LmiJson<'a>>,
+    robot: &'a str,
+    stage: u8,
+    unknowns: Each<'a, super::program::Unknown, &'a str>,
+}
+
+impl<'a> StageJson<'a> {
+    fn of(stage: &'a StageProgram) -> StageJson<'a> {
+        let lmis = stage
+            .lmis
+            .iter()
+            .map(|l| LmiJson {
+                coeffs: l
+                    .coeffs
+                    .iter()
+                    .map(|(k, fk)| CoeffJson {
+                        index: *k,
+                        matrix: Rows(fk),
+                        unknown: stage.unknowns.get(*k).map(|u| u.name.as_str()),
+                    })
+                    .collect(),
+                f0: Rows(&l.f0),
+                atom_values: Each(&l.atom_values, |(name, value)| NamedJson {
+                    name,
+                    value: *value,
+                }),
+                block_size: l.block_size,
+                blocks: l.blocks,
+                eq: l.eq.label(),
+                margin: l.margin,
+                sense: l.sense.symbol(),
+                size: l.size(),
+                small_form_of: l.small_form_of,
+                vertex: l.vertex,
+            })
+            .collect();
+        StageJson {
+            fixed: Each(&stage.fixed, |(name, m)| NamedJson {
+                name,
+                value: Rows(m),
+            }),
+            goal: GoalJson::of(stage.goal),
+            lmis,
+            robot: &stage.robot,
+            stage: stage.stage,
+            unknowns: Each(&stage.unknowns, |u| u.name.as_str()),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ProgramJson<'a> {
+    format: &'static str,
+    robot: &'a str,
+    stages: Vec<StageJson<'a>>,
+    version: u32,
+}
+
+impl<'a> ProgramJson<'a> {
+    fn of(p: &'a LmiProgram) -> ProgramJson<'a> {
+        ProgramJson {
+            format: "syncc-lmi",
+            robot: &p.robot,
+            stages: std::iter::once(&p.stage1)
+                .chain(&p.stage2)
+                .map(StageJson::of)
+                .collect(),
+            version: 1,
+        }
+    }
+}
+
+/// `{"robots": [...]}`, one robot's view at a time.
+struct ProgramsJson<'a, P>(&'a [P]);
+
+impl<P: Borrow<LmiProgram>> Serialize for ProgramsJson<'_, P> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        struct Robots<'a, P>(&'a [P]);
+        impl<P: Borrow<LmiProgram>> Serialize for Robots<'_, P> {
+            fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                serializer.collect_seq(self.0.iter().map(|p| ProgramJson::of(p.borrow())))
+            }
+        }
+        let mut map = serializer.serialize_struct("Programs", 1)?;
+        map.serialize_field("robots", &Robots(self.0))?;
+        map.end()
+    }
+}
+
+/// A view as a JSON value (a view always converts: its keys are strings).
+fn tree(view: impl Serialize) -> Value {
+    serde_json::to_value(view).unwrap_or(Value::Null)
+}
+
+/// A view as pretty-printed JSON with a final newline, the text of
+/// `crate::report::pretty_json` of its tree.
+fn pretty_text(view: impl Serialize) -> String {
+    serde_json::to_string_pretty(&view).unwrap_or_else(|_| "null".to_owned()) + "\n"
 }
 
 /// JSON value of one stage (schema: `docs/lmi-format.md`).
 pub fn stage_json(stage: &StageProgram) -> Value {
-    let lmis: Vec<Value> = stage
-        .lmis
-        .iter()
-        .map(|l| {
-            let coeffs: Vec<Value> = l
-                .coeffs
-                .iter()
-                .map(|(k, fk)| {
-                    json!({
-                        "index": k,
-                        "unknown": stage.unknowns.get(*k).map(|u| u.name.clone()),
-                        "matrix": rows(fk),
-                    })
-                })
-                .collect();
-            let atoms: Vec<Value> = l
-                .atom_values
-                .iter()
-                .map(|(a, v)| json!({"name": a, "value": v}))
-                .collect();
-            json!({
-                "eq": l.eq.label(),
-                "vertex": l.vertex,
-                "atom_values": atoms,
-                "sense": l.sense.symbol(),
-                "margin": l.margin,
-                "size": l.size(),
-                "blocks": l.blocks,
-                "block_size": l.block_size,
-                "small_form_of": l.small_form_of,
-                "F0": rows(&l.f0),
-                "F": coeffs,
-            })
-        })
-        .collect();
-    let fixed: Vec<Value> = stage
-        .fixed
-        .iter()
-        .map(|(n, m)| json!({"name": n, "value": rows(m)}))
-        .collect();
-    json!({
-        "robot": stage.robot,
-        "stage": stage.stage,
-        "goal": goal_json(stage.goal),
-        "unknowns": stage.unknowns.iter().map(|u| u.name.clone()).collect::<Vec<_>>(),
-        "fixed": fixed,
-        "lmis": lmis,
-    })
+    tree(StageJson::of(stage))
 }
 
 /// JSON value of a robot's program.
 pub fn program_json(p: &LmiProgram) -> Value {
-    let mut stages = vec![stage_json(&p.stage1)];
-    if let Some(s) = &p.stage2 {
-        stages.push(stage_json(s));
-    }
-    json!({
-        "format": "syncc-lmi",
-        "version": 1,
-        "robot": p.robot,
-        "stages": stages,
-    })
+    tree(ProgramJson::of(p))
 }
 
 /// SDPA sparse (`.dat-s`) text of one stage: `minimise c'x` subject to
@@ -258,10 +372,17 @@ pub fn programs_text<P: Borrow<LmiProgram>>(programs: &[P]) -> String {
         .join("\n")
 }
 
-/// `{"robots": [...]}` of several robots' programs (`lmi.json`,
-/// `syncc lmi --format json`), in the given order.
+/// `{"robots": [...]}` of several robots' programs (`syncc lmi --format
+/// json`'s document as a value), in the given order.
 pub fn programs_json<P: Borrow<LmiProgram>>(programs: &[P]) -> Value {
-    json!({ "robots": programs.iter().map(|p| program_json(p.borrow())).collect::<Vec<_>>() })
+    tree(ProgramsJson(programs))
+}
+
+/// The text of `lmi.json` and `syncc lmi --format json`: [`programs_json`]
+/// pretty-printed with a final newline, written straight from the programs
+/// (no JSON tree in memory).
+pub fn programs_json_text<P: Borrow<LmiProgram>>(programs: &[P]) -> String {
+    pretty_text(ProgramsJson(programs))
 }
 
 /// One SDPA file per robot and stage, `(<robot>.stage<k>.dat-s, text)`, in
@@ -329,27 +450,52 @@ pub fn problems_text(problems: &[ProblemPrograms<'_>], source: &str) -> String {
     o
 }
 
+#[derive(Serialize)]
+struct ProblemJson<'a> {
+    command: String,
+    problem: usize,
+    program: Option<ProgramJson<'a>>,
+    robots: &'a [String],
+}
+
+#[derive(Serialize)]
+struct ProblemsJson<'a> {
+    distinct_problems: usize,
+    format: &'static str,
+    problems: Vec<ProblemJson<'a>>,
+    version: u32,
+}
+
+impl<'a> ProblemsJson<'a> {
+    fn of(problems: &[ProblemPrograms<'a>], source: &str) -> ProblemsJson<'a> {
+        ProblemsJson {
+            distinct_problems: problems.len(),
+            format: "syncc-lmi-problems",
+            problems: problems
+                .iter()
+                .map(|p| ProblemJson {
+                    command: program_command(p, source),
+                    problem: p.number,
+                    program: p.program.map(ProgramJson::of),
+                    robots: p.robots,
+                })
+                .collect(),
+            version: 1,
+        }
+    }
+}
+
 /// `lmi.json` of a summarised report: `{"format": "syncc-lmi-problems",
 /// "version": 1, "distinct_problems": K, "problems": [{"problem", "robots",
 /// "program" (null when not written), "command"}]}`.
 pub fn problems_json(problems: &[ProblemPrograms<'_>], source: &str) -> Value {
-    let entries: Vec<Value> = problems
-        .iter()
-        .map(|p| {
-            json!({
-                "problem": p.number,
-                "robots": p.robots,
-                "program": p.program.map(program_json),
-                "command": program_command(p, source),
-            })
-        })
-        .collect();
-    json!({
-        "format": "syncc-lmi-problems",
-        "version": 1,
-        "distinct_problems": problems.len(),
-        "problems": entries,
-    })
+    tree(ProblemsJson::of(problems, source))
+}
+
+/// [`problems_json`] pretty-printed with a final newline, written straight
+/// from the programs.
+pub fn problems_json_text(problems: &[ProblemPrograms<'_>], source: &str) -> String {
+    pretty_text(ProblemsJson::of(problems, source))
 }
 
 /// The SDPA files of a summarised report's written problems,

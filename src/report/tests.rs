@@ -96,31 +96,3 @@ fn a_family_reports_its_tightest_instance_and_failures() {
         "no per-instance lines: {text}"
     );
 }
-
-#[test]
-fn lmi_json_built_robot_by_robot_is_the_whole_documents_text() {
-    let (_, result) = crate::check::check_text(
-        "paper.sync",
-        include_str!("../../examples/paper.sync"),
-        &crate::source::MemoryFiles::default(),
-    );
-    let scenario = match result {
-        Ok(checked) => checked.scenario.expect("the example has a scenario"),
-        Err(e) => panic!("paper example does not check: {e:?}"),
-    };
-    let prepared = crate::pipeline::prepare(scenario, &Default::default())
-        .unwrap_or_else(|e| panic!("paper example does not prepare: {e:?}"));
-    let solutions = crate::pipeline::solve_lmis(&prepared);
-    let programs: Vec<&LmiProgram> = solutions
-        .iter()
-        .filter_map(|s| s.as_ref().ok().map(|s| &s.program))
-        .collect();
-    assert_eq!(programs.len(), 3);
-    for n in 0..=programs.len() {
-        assert_eq!(
-            programs_json_text(&programs[..n]),
-            pretty_json(&lmi::programs_json(&programs[..n])),
-            "{n} robots"
-        );
-    }
-}
