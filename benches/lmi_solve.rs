@@ -2,7 +2,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
-use syncc::lmi::solve::solve_standard;
+use syncc::lmi::solve::{solve_standard, solve_standard_with, SmallBlocks};
 use syncc::lmi::{
     build_stage1, certify_stage, solve_all, solve_robot, standard_form, Gamma2, Objective,
     RobotLmiInput, SolveOptions, VertexInput,
@@ -55,6 +55,10 @@ fn bench(c: &mut Criterion) {
         let form = standard_form(&stage);
         c.bench_function("lmi_part_clarabel_stage1", |b| {
             b.iter(|| solve_standard(&form, false))
+        });
+        // the 2x2 instances of (20) as PSD cones instead of second-order cones
+        c.bench_function("lmi_part_clarabel_stage1_psd_2x2", |b| {
+            b.iter(|| solve_standard_with(&form, false, SmallBlocks::Triangle))
         });
         if let Ok(raw) = solve_standard(&form, false) {
             c.bench_function("lmi_part_certify_stage1", |b| {

@@ -208,8 +208,8 @@ fn new_user_workflow_of_the_issue() {
         "snapshots/paper.solve.snap",
         &replace_once(
             &stored,
-            "    [    1.9888e0   -1.4173e-5]",
-            &format!("    [    {:e}   -1.4173e-5]", 1.9888 * (1.0 + 1e-12)),
+            "    [    1.9891e0    2.6453e-4]",
+            &format!("    [    {:e}    2.6453e-4]", 1.9891 * (1.0 + 1e-12)),
         ),
     );
     let noise = dir.syncc(&["--artefacts", "solve"]);
@@ -227,8 +227,8 @@ fn new_user_workflow_of_the_issue() {
         "snapshots/paper.solve.snap",
         &replace_once(
             &stored,
-            "    [    1.9888e0   -1.4173e-5]",
-            &format!("    [    {:.4e}   -1.4173e-5]", 1.9888 * (1.0 + 1e-3)),
+            "    [    1.9891e0    2.6453e-4]",
+            &format!("    [    {:.4e}    2.6453e-4]", 1.9891 * (1.0 + 1e-3)),
         ),
     );
     let perturbed = dir.syncc(&["--artefacts", "solve"]);
