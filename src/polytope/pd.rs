@@ -8,6 +8,7 @@
 //! matrix's evaluation bounded.
 
 use nalgebra::DMatrix;
+use rand::distributions::{Distribution, Uniform};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -148,73 +149,8 @@ pub fn check_positive_definite(
     poly: &Polytope,
     opts: &PdOptions,
 ) -> Result<PdCheck, PolytopeError> {
-    let n = d.rows();
-    // sampling for a concrete counterexample
-    let np = ubox.params.len();
-    let mut inputs: Vec<Var> = (0..np as u32).map(Var::Param).collect();
-    inputs.extend((0..n as u32).map(Var::Q));
-    let tape = Tape::compile(pool, d.entries(), &inputs)?;
-    let mut scratch = tape.scratch();
-    let mut out = vec![0.0; n * n];
-    let mut m = DMatrix::zeros(n, n);
-    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let pi = std::f64::consts::PI;
-    let mut x = vec![0.0; inputs.len()];
-    // each joint's sampling range, and where output `k` (row-major) goes in
-    // the column-major `m`: the same for every sample
-    let joint_ranges: Vec<crate::symbolic::Interval> = (0..n)
-        .map(|k| {
-            ubox.joint_limits
-                .get(k)
-                .copied()
-                .flatten()
-                .filter(|l| l.is_bounded())
-                .unwrap_or(crate::symbolic::Interval::new(-pi, pi))
-        })
-        .collect();
-    let column_major: Vec<usize> = (0..n * n).map(|k| k / n + (k % n) * n).collect();
-    for _ in 0..opts.samples {
-        for (i, p) in ubox.params.iter().enumerate() {
-            x[i] = match *p {
-                ParamRange::Certain(v) => v,
-                ParamRange::Uncertain(iv) => match rng.gen_range(0..4) {
-                    0 => iv.lo,
-                    1 => iv.hi,
-                    _ if iv.width() > 0.0 => rng.gen_range(iv.lo..=iv.hi),
-                    _ => iv.lo,
-                },
-            };
-        }
-        for (xk, lim) in x[np..].iter_mut().zip(&joint_ranges) {
-            *xk = if lim.width() > 0.0 {
-                rng.gen_range(lim.lo..=lim.hi)
-            } else {
-                lim.lo
-            };
-        }
-        tape.eval(&x, &mut scratch, &mut out)?;
-        let entries = m.as_mut_slice();
-        for (&at, v) in column_major.iter().zip(&out) {
-            entries[at] = *v;
-        }
-        // a sampled point is evaluated by its tape: not proved positive
-        // definite there (radius 0, the matrix as computed) is a
-        // counterexample or an ill-conditioned point (the eigenvalues are
-        // computed for the report only then)
-        if crate::linalg::verify_lower_bound(&m, 0.0, 0.0).proved {
-            continue;
-        }
-        let lowest = lowest_eigenvalue(&m, 0.0);
-        if !lowest.positive_definite {
-            return Ok(PdCheck::NotPositiveDefinite {
-                point: RealPoint {
-                    params: x[..np].to_vec(),
-                    q: x[np..].to_vec(),
-                },
-                min_eigenvalue: lowest.value,
-                rounding_level: lowest.rounding_level,
-            });
-        }
+    if let Some(counterexample) = sampled_counterexample(pool, d, ubox, opts)? {
+        return Ok(counterexample);
     }
     if poly.vertices.is_empty() {
         return Ok(cube_proof(poly, opts));
@@ -245,6 +181,136 @@ pub fn check_positive_definite(
         vertices: poly.vertices.len(),
         min_vertex_eigenvalue: min_v,
     })
+}
+
+/// Evaluations of the inertia's tape per run ([`Tape::run_lanes_in`]):
+/// the sampled points are drawn one after the other from the stream, as
+/// in a scalar loop, and evaluated four at a time.
+const LANES: usize = 4;
+
+/// How one coordinate of a sampled point is drawn.
+enum Draw {
+    /// Always this value (a certain parameter, a joint range of zero
+    /// width).
+    Fixed(f64),
+    /// An uncertain parameter: its low end, its high end, or a uniform
+    /// point of its interval, each of the four choices `0..4` of the
+    /// stream equally likely (`2` and `3` the uniform point; the low end,
+    /// nothing more drawn, when the interval has no width).
+    Parameter {
+        lo: f64,
+        hi: f64,
+        uniform: Option<Uniform<f64>>,
+    },
+    /// A joint angle, uniform in its range.
+    Joint(Uniform<f64>),
+}
+
+impl Draw {
+    /// The next value from `rng`. The uniform distributions are built once:
+    /// `Uniform::new_inclusive(lo, hi).sample(rng)` is exactly what rand's
+    /// `rng.gen_range(lo..=hi)` computes for a float on every call (the same
+    /// words read, the same value), without deriving the scale each time.
+    fn sample(&self, rng: &mut ChaCha8Rng) -> f64 {
+        match self {
+            Draw::Fixed(v) => *v,
+            Draw::Parameter { lo, hi, uniform } => match rng.gen_range(0..4) {
+                0 => *lo,
+                1 => *hi,
+                _ => uniform.as_ref().map_or(*lo, |u| u.sample(rng)),
+            },
+            Draw::Joint(uniform) => uniform.sample(rng),
+        }
+    }
+}
+
+/// The sampling half of [`check_positive_definite`]: `opts.samples` seeded
+/// points of the real box (parameters, then joint angles within their
+/// limits or over a full turn) at which the inertia `d` is evaluated by its
+/// tape; the first point where it is not proved positive definite is the
+/// counterexample (or `None` when every point is).
+fn sampled_counterexample(
+    pool: &ExprPool,
+    d: &SymMatrix,
+    ubox: &UncertaintyBox,
+    opts: &PdOptions,
+) -> Result<Option<PdCheck>, PolytopeError> {
+    let n = d.rows();
+    let np = ubox.params.len();
+    let mut inputs: Vec<Var> = (0..np as u32).map(Var::Param).collect();
+    inputs.extend((0..n as u32).map(Var::Q));
+    let tape = Tape::compile(pool, d.entries(), &inputs)?;
+    let pi = std::f64::consts::PI;
+    let mut draws: Vec<Draw> = ubox
+        .params
+        .iter()
+        .map(|p| match *p {
+            ParamRange::Certain(v) => Draw::Fixed(v),
+            ParamRange::Uncertain(iv) => Draw::Parameter {
+                lo: iv.lo,
+                hi: iv.hi,
+                uniform: (iv.width() > 0.0).then(|| Uniform::new_inclusive(iv.lo, iv.hi)),
+            },
+        })
+        .collect();
+    draws.extend((0..n).map(|k| {
+        let range = ubox
+            .joint_limits
+            .get(k)
+            .copied()
+            .flatten()
+            .filter(|l| l.is_bounded())
+            .unwrap_or(crate::symbolic::Interval::new(-pi, pi));
+        if range.width() > 0.0 {
+            Draw::Joint(Uniform::new_inclusive(range.lo, range.hi))
+        } else {
+            Draw::Fixed(range.lo)
+        }
+    }));
+    // register `r` of lane `l` is register `r` of the scalar register file
+    let mut regs: Vec<[f64; LANES]> = tape.registers().into_iter().map(|r| [r; LANES]).collect();
+    // where output `k` (row-major) goes in the column-major `m`
+    let column_major: Vec<usize> = (0..n * n).map(|k| k / n + (k % n) * n).collect();
+    let outputs = tape.output_registers();
+    let mut m = DMatrix::zeros(n, n);
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let mut drawn = 0;
+    while drawn < opts.samples {
+        let count = (opts.samples - drawn).min(LANES);
+        for lane in 0..count {
+            for (reg, draw) in regs.iter_mut().zip(&draws) {
+                reg[lane] = draw.sample(&mut rng);
+            }
+        }
+        drawn += count;
+        tape.run_lanes_in(&mut regs)?;
+        for lane in 0..count {
+            let entries = m.as_mut_slice();
+            for (&at, &reg) in column_major.iter().zip(outputs) {
+                entries[at] = regs[reg as usize][lane];
+            }
+            // a sampled point is evaluated by its tape: not proved positive
+            // definite there (radius 0, the matrix as computed) is a
+            // counterexample or an ill-conditioned point (the eigenvalues
+            // are computed for the report only then)
+            if crate::linalg::verify_lower_bound(&m, 0.0, 0.0).proved {
+                continue;
+            }
+            let lowest = lowest_eigenvalue(&m, 0.0);
+            if !lowest.positive_definite {
+                let x: Vec<f64> = regs[..np + n].iter().map(|r| r[lane]).collect();
+                return Ok(Some(PdCheck::NotPositiveDefinite {
+                    point: RealPoint {
+                        params: x[..np].to_vec(),
+                        q: x[np..].to_vec(),
+                    },
+                    min_eigenvalue: lowest.value,
+                    rounding_level: lowest.rounding_level,
+                }));
+            }
+        }
+    }
+    Ok(None)
 }
 
 /// The proof for a polytope without vertices (the matrix-cube form): with
@@ -305,4 +371,36 @@ fn matrix_absolute_value(m: &DMatrix<f64>) -> DMatrix<f64> {
     let abs = eig.eigenvalues.map(f64::abs);
     let x = &eig.eigenvectors * DMatrix::from_diagonal(&abs) * eig.eigenvectors.transpose();
     crate::linalg::symmetric_part(&x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`Draw`]'s premise: a float distribution built once reads the same
+    /// words and gives the same values as `gen_range` on every call, for
+    /// wide, narrow, negative, subnormal-width and one-point ranges.
+    #[test]
+    fn a_uniform_built_once_gives_gen_range_values() {
+        let ranges = [
+            (-std::f64::consts::PI, std::f64::consts::PI),
+            (6.3, 7.7),
+            (0.4, 0.5),
+            (-1e300, 1e300),
+            (1.0, 1.0f64.next_up()),
+            (0.0, 5e-324),
+            (-3.0, -2.5),
+            (2.0, 2.0),
+        ];
+        for (k, &(lo, hi)) in ranges.iter().enumerate() {
+            let uniform = Uniform::new_inclusive(lo, hi);
+            let mut a = ChaCha8Rng::seed_from_u64(k as u64);
+            let mut b = ChaCha8Rng::seed_from_u64(k as u64);
+            for _ in 0..10_000 {
+                let (x, y) = (uniform.sample(&mut a), b.gen_range(lo..=hi));
+                assert_eq!(x.to_bits(), y.to_bits(), "[{lo}, {hi}]");
+            }
+            assert_eq!(a.get_word_pos(), b.get_word_pos());
+        }
+    }
 }
