@@ -46,8 +46,8 @@ use nalgebra::{DMatrix, SymmetricEigen};
 mod verified;
 
 pub use verified::{
-    evaluation_radius, verified_lower_eigenvalue, verify_lower_bound, Verification, ETA,
-    MAX_VERIFIED_ORDER, UNIT_ROUNDOFF,
+    evaluation_radius, proves_positive_definite, verified_lower_eigenvalue, verify_lower_bound,
+    Verification, ETA, MAX_VERIFIED_ORDER, UNIT_ROUNDOFF,
 };
 
 /// Relative asymmetry accepted by [`is_symmetric`]: `|m_ij - m_ji|` up to

@@ -278,3 +278,126 @@ fn fixed_order_proofs_are_bit_identical_to_the_general_path() {
         "{proved} proved, {refused} refused"
     );
 }
+
+/// The cases of the order-two shortcut's tests: `(m, what)` with `m`
+/// column-major.
+fn order_two_cases() -> Vec<([f64; 4], &'static str)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x2b2);
+    let mut cases = Vec::new();
+    // symmetric matrices rotated from diag(big, big * k u), k around the
+    // thresholds of both tests (about 5 and 8), at scales across the
+    // shortcut's range and beyond, some made slightly non-symmetric
+    for _ in 0..200_000 {
+        let scale = 2f64.powi(rng.gen_range(-460..=460));
+        let k = match rng.gen_range(0..4) {
+            0 => rng.gen_range(0.0..16.0),
+            1 => rng.gen_range(-2.0..2.0),
+            2 => rng.gen_range(16.0..1e6),
+            _ => rng.gen_range(1e6..1e16),
+        };
+        let (big, small) = (scale, scale * k * UNIT_ROUNDOFF);
+        let angle: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+        let (s, c) = angle.sin_cos();
+        let a = c * c * big + s * s * small;
+        let b = c * s * (big - small);
+        let d = s * s * big + c * c * small;
+        let skew = if rng.gen_bool(0.3) {
+            b * rng.gen_range(-1e-12..1e-12)
+        } else {
+            0.0
+        };
+        cases.push(([a, b + skew, b - skew, d], "rotated"));
+    }
+    // diagonal and axis-aligned ones, where a rotation's rounding does not
+    // blur the eigenvalues
+    for _ in 0..20_000 {
+        let scale = 2f64.powi(rng.gen_range(-460..=460));
+        let d = scale * rng.gen_range(0.0..16.0) * UNIT_ROUNDOFF;
+        let off = if rng.gen_bool(0.5) {
+            0.0
+        } else {
+            d * rng.gen_range(-1.0..1.0)
+        };
+        cases.push(([scale, off, off, d], "diagonal"));
+        cases.push(([d, off, off, scale], "diagonal, small first"));
+    }
+    // entries at the edges of the floating-point range
+    let specials = [
+        0.0,
+        -0.0,
+        ETA,
+        -ETA,
+        f64::MIN_POSITIVE,
+        1.0,
+        -1.0,
+        0.5,
+        1e-300,
+        1e300,
+        f64::MAX,
+        -f64::MAX,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        2f64.powi(400),
+        2f64.powi(-400),
+        2f64.powi(511),
+        2f64.powi(-520),
+    ];
+    for &a in &specials {
+        for &b in &specials {
+            for &c in &specials {
+                for &d in &[1.0, 2f64.powi(400), 2f64.powi(-400), 1e-300, 0.0, f64::MAX] {
+                    cases.push(([a, b, c, d], "special"));
+                    cases.push(([d, b, c, a], "special"));
+                }
+            }
+        }
+    }
+    cases
+}
+
+#[test]
+fn the_order_two_shortcut_proves_only_what_the_general_test_proves() {
+    // the shortcut's `true` implies the general test's `proved` on every
+    // case, near-singular, badly scaled, non-symmetric and non-finite ones
+    // included; and proves_positive_definite is exactly the general `proved`
+    let (mut shortcut, mut only_general, mut refused) = (0, 0, 0);
+    for (entries, what) in order_two_cases() {
+        let m = DMatrix::from_column_slice(2, 2, &entries);
+        let general = verify_lower_bound(&m, 0.0, 0.0).proved;
+        let fast = verified::order_two_proved(&entries);
+        assert!(!fast || general, "{what}: {entries:?}");
+        assert_eq!(proves_positive_definite(&m), general, "{what}: {entries:?}");
+        match (fast, general) {
+            (true, _) => shortcut += 1,
+            (false, true) => only_general += 1,
+            (false, false) => refused += 1,
+        }
+    }
+    // all three outcomes occur: the cases reach the shortcut's threshold
+    // and the general test's
+    assert!(
+        shortcut > 10_000 && only_general > 1_000 && refused > 10_000,
+        "{shortcut} by the shortcut, {only_general} by the general test only, {refused} refused"
+    );
+}
+
+#[test]
+fn the_order_two_shortcut_decides_well_conditioned_matrices() {
+    // an inertia-like matrix (condition number up to 1e12, entries of
+    // ordinary size) never needs the general test
+    let mut rng = ChaCha8Rng::seed_from_u64(0x1e12);
+    for _ in 0..10_000 {
+        let big = rng.gen_range(1e-3..1e3);
+        let small = big * 10f64.powf(-rng.gen_range(0.0..12.0));
+        let (s, c) = rng.gen_range(0.0..std::f64::consts::TAU).sin_cos();
+        let b = c * s * (big - small);
+        let entries = [
+            c * c * big + s * s * small,
+            b,
+            b,
+            s * s * big + c * c * small,
+        ];
+        assert!(verified::order_two_proved(&entries), "{entries:?}");
+    }
+}

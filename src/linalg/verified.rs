@@ -107,6 +107,52 @@ pub fn verify_lower_bound(m: &DMatrix<f64>, bound: f64, radius: f64) -> Verifica
     verify_general(m.as_slice(), n, bound, radius)
 }
 
+/// Whether [`verify_lower_bound`]`(m, 0.0, 0.0)` proves `m` positive
+/// definite: exactly its `proved`, for a matrix known exactly (a sampled
+/// inertia evaluated at a point, thousands of times per robot). A `2 x 2`
+/// matrix is first tried by [`order_two_proved`], a shorter sufficient test
+/// that implies the general one's success; when it cannot decide, the
+/// general test decides.
+pub fn proves_positive_definite(m: &DMatrix<f64>) -> bool {
+    (m.shape() == (2, 2) && order_two_proved(m.as_slice()))
+        || verify_lower_bound(m, 0.0, 0.0).proved
+}
+
+/// The smallest and largest `P = S_00 + S_11 + 2 |S_01|` that
+/// [`order_two_proved`] decides: within them no square of an entry of `S`
+/// overflows, and no step of [`verify_lower_bound`]'s bound underflows
+/// by more than a vanishing fraction of `u P`.
+const ORDER_TWO_RANGE: (f64, f64) = (
+    f64::from_bits((1023 - 400) << 52),
+    f64::from_bits((1023 + 400) << 52),
+);
+
+/// A sufficient condition for [`verify_lower_bound`]`(m, 0.0, 0.0)` to
+/// prove the column-major `2 x 2` matrix `m` positive definite, cheaper
+/// than the test itself: `true` only when that test succeeds (`false`
+/// decides nothing). It factorises `S - 8 u P I`, `S` as the general test
+/// computes it and `P = S_00 + S_11 + 2 |S_01|` in [`ORDER_TWO_RANGE`]:
+/// there the general test's shift is below `5.01 u P`, and every step of a
+/// `2 x 2` factorisation is monotone in the shift, so success with the
+/// larger shift implies the general test's success (the argument in
+/// docs/linalg.md, "The order-two shortcut").
+pub(super) fn order_two_proved(m: &[f64]) -> bool {
+    let [m00, m10, m01, m11] = [m[0], m[1], m[2], m[3]];
+    // S as `symmetric_part_into` computes it (the factorisation reads
+    // S_01, stored at column-major index 2)
+    let (s00, s01, s11) = ((m00 + m00) * 0.5, (m01 + m10) * 0.5, (m11 + m11) * 0.5);
+    let p = (s00 + s11) + 2.0 * s01.abs();
+    // also false for a NaN or infinite entry: no shortcut then
+    if !(ORDER_TWO_RANGE.0..=ORDER_TWO_RANGE.1).contains(&p) {
+        return false;
+    }
+    let shift = 8.0 * UNIT_ROUNDOFF * p;
+    let first = (s00 - shift).next_down();
+    let r01 = s01 / first.sqrt();
+    let second = (s11 - shift).next_down() - r01 * r01;
+    first > 0.0 && r01.is_finite() && second > 0.0 && second.is_finite()
+}
+
 /// The order up to which [`verify_lower_bound`] takes [`verify_fixed`].
 const SMALL_ORDER: usize = 8;
 

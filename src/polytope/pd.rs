@@ -293,7 +293,7 @@ fn sampled_counterexample(
             // definite there (radius 0, the matrix as computed) is a
             // counterexample or an ill-conditioned point (the eigenvalues
             // are computed for the report only then)
-            if crate::linalg::verify_lower_bound(&m, 0.0, 0.0).proved {
+            if crate::linalg::proves_positive_definite(&m) {
                 continue;
             }
             let lowest = lowest_eigenvalue(&m, 0.0);
