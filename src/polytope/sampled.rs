@@ -317,8 +317,16 @@ pub fn sampled_margin(
                 return;
             }
             let at = best.partition_point(|(v, _)| *v <= value);
-            best.insert(at, (value, x.to_vec()));
-            best.truncate(keep);
+            // a full list drops its last point (above `value`, so `at` is
+            // before it): its buffer takes the new one
+            let mut point = if best.len() < keep {
+                Vec::with_capacity(x.len())
+            } else {
+                best.pop().map(|(_, y)| y).unwrap_or_default()
+            };
+            point.clear();
+            point.extend_from_slice(x);
+            best.insert(at, (value, point));
         }
     };
     let pairs = corners.len().saturating_mul(grid_size);
@@ -373,19 +381,21 @@ pub fn sampled_margin(
                     if evaluations >= opts.descent_evaluations {
                         break 'descent;
                     }
-                    let mut y = x.clone();
-                    y[c.slot] = c.clamp(x[c.slot] + sign * step);
-                    if y[c.slot] == x[c.slot] {
+                    // the step tried in place, undone unless it improves
+                    let from = x[c.slot];
+                    let to = c.clamp(from + sign * step);
+                    if to == from {
                         continue;
                     }
-                    let v = evaluate(&y)?;
+                    x[c.slot] = to;
+                    let v = evaluate(&x)?;
                     evaluations += 1;
                     if v < value {
                         value = v;
-                        x = y;
                         improved = true;
                         break;
                     }
+                    x[c.slot] = from;
                 }
             }
             if !improved {
