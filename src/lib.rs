@@ -76,5 +76,6 @@ pub mod span;
 pub mod stack;
 pub mod symbolic;
 pub mod syntax;
+pub mod trig;
 pub mod units;
 pub mod urdf;

@@ -20,12 +20,16 @@
 //! [`SharedPrograms`] lets them hold one copy of it, so that a network of
 //! thousands of robots keeps one program in the caches instead of one per
 //! robot.
+//!
+//! Sines and cosines are `crate::trig`'s (musl's algorithm, the same bits
+//! on every platform; the lane run computes a register's lanes together).
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 use super::error::SymbolicError;
 use super::expr::{ExprId, ExprPool, Node, Var};
+use crate::trig;
 
 /// One tape instruction; operands and destinations are register indices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -242,8 +246,9 @@ impl Tape {
     /// register being evaluation `l` (lane `l` of the register file is a
     /// [`Tape::registers`] of a tape sharing this one's program, with its
     /// inputs set): each lane gets exactly the operations, in
-    /// the order, of its own [`Tape::run_in`] (the same libm call per
-    /// lane for a sine or cosine), so its values are the same bit for bit;
+    /// the order, of its own [`Tape::run_in`] (a sine or cosine is
+    /// `crate::trig`'s, the same bits in a lane as alone), so its values are
+    /// the same bit for bit;
     /// the interpreter's dispatch and index loads are shared by the lanes.
     #[inline]
     pub fn run_lanes_in<const L: usize>(&self, regs: &mut [[f64; L]]) -> Result<(), SymbolicError> {
@@ -794,13 +799,18 @@ fn other_lanes<const L: usize>(ins: Instr, r: &mut [[f64; L]], at: &mut impl FnM
             let (x, y) = (r[at(a)], r[at(b)]);
             r[at(d)] = std::array::from_fn(|l| x[l].powf(y[l]));
         }
-        Instr::Sin(d, a) => unary(r, at(d), at(a), f64::sin),
-        Instr::Cos(d, a) => unary(r, at(d), at(a), f64::cos),
-        Instr::SinCos(s, c, a) => {
+        Instr::Sin(d, a) => {
             let x = r[at(a)];
-            let pairs = x.map(f64::sin_cos);
-            r[at(s)] = pairs.map(|(sv, _)| sv);
-            r[at(c)] = pairs.map(|(_, cv)| cv);
+            r[at(d)] = trig::sin_lanes(x);
+        }
+        Instr::Cos(d, a) => {
+            let x = r[at(a)];
+            r[at(d)] = trig::cos_lanes(x);
+        }
+        Instr::SinCos(s, c, a) => {
+            let (sv, cv) = trig::sin_cos_lanes(r[at(a)]);
+            r[at(s)] = sv;
+            r[at(c)] = cv;
         }
         Instr::Sqrt(d, a) => unary(r, at(d), at(a), f64::sqrt),
         Instr::Exp(d, a) => unary(r, at(d), at(a), f64::exp),
@@ -825,10 +835,10 @@ fn other(ins: Instr, r: &mut [f64], at: &mut impl FnMut(u32) -> usize) {
         }
         Instr::Powi(d, a, n) => r[at(d)] = r[at(a)].powi(n),
         Instr::Powf(d, a, b) => r[at(d)] = r[at(a)].powf(r[at(b)]),
-        Instr::Sin(d, a) => r[at(d)] = r[at(a)].sin(),
-        Instr::Cos(d, a) => r[at(d)] = r[at(a)].cos(),
+        Instr::Sin(d, a) => r[at(d)] = trig::sin(r[at(a)]),
+        Instr::Cos(d, a) => r[at(d)] = trig::cos(r[at(a)]),
         Instr::SinCos(s, c, a) => {
-            let (sv, cv) = r[at(a)].sin_cos();
+            let (sv, cv) = trig::sin_cos(r[at(a)]);
             r[at(s)] = sv;
             r[at(c)] = cv;
         }
