@@ -486,8 +486,8 @@ impl Func {
     /// Applies the function to a number.
     pub fn apply(self, x: f64) -> f64 {
         match self {
-            Func::Sin => x.sin(),
-            Func::Cos => x.cos(),
+            Func::Sin => crate::trig::sin(x),
+            Func::Cos => crate::trig::cos(x),
             Func::Tan => x.tan(),
             Func::Sqrt => x.sqrt(),
             Func::Exp => x.exp(),

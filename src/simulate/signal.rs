@@ -73,7 +73,7 @@ impl Reference for SineReference {
     fn eval(&self, t: f64, r: &mut [f64], dr: &mut [f64], ddr: &mut [f64]) {
         let w = self.omega;
         for k in 0..self.amplitude.len() {
-            let (s, c) = (w * t + self.phase[k]).sin_cos();
+            let (s, c) = crate::trig::sin_cos(w * t + self.phase[k]);
             let a = self.amplitude[k];
             r[k] = a * s + self.offset[k];
             dr[k] = a * w * c;

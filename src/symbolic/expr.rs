@@ -530,7 +530,7 @@ impl ExprPool {
     pub fn sin(&mut self, a: ExprId) -> ExprId {
         let (c, r) = self.split_coef(a);
         match r {
-            None => self.constant(c.sin()),
+            None => self.constant(crate::trig::sin(c)),
             Some(_) if c < 0.0 => {
                 let pos = self.scale(-c, r);
                 let s = self.intern(Node::Sin(pos));
@@ -544,7 +544,7 @@ impl ExprPool {
     pub fn cos(&mut self, a: ExprId) -> ExprId {
         let (c, r) = self.split_coef(a);
         match r {
-            None => self.constant(c.cos()),
+            None => self.constant(crate::trig::cos(c)),
             Some(_) if c < 0.0 => {
                 let pos = self.scale(-c, r);
                 self.intern(Node::Cos(pos))
@@ -701,8 +701,8 @@ impl ExprPool {
                 Node::Div(a, b) => g(a) / g(b),
                 Node::Powi(a, n) => g(a).powi(n),
                 Node::Powf(a, b) => g(a).powf(g(b)),
-                Node::Sin(a) => g(a).sin(),
-                Node::Cos(a) => g(a).cos(),
+                Node::Sin(a) => crate::trig::sin(g(a)),
+                Node::Cos(a) => crate::trig::cos(g(a)),
                 Node::Sqrt(a) => g(a).sqrt(),
                 Node::Exp(a) => g(a).exp(),
                 Node::Ln(a) => g(a).ln(),
