@@ -1,6 +1,6 @@
 //! syncc's trigonometry (`src/trig.rs`) against the `libm` crate, bit for
 //! bit: the scalar functions and the lane functions (every lane position,
-//! mixed with lanes that take the scalar path) on special values, on both
+//! beside NaN and large lanes) on special values, on both
 //! sides of every branch boundary of musl's `sin`, `cos` and `__rem_pio2`,
 //! and on random values across all magnitudes.
 

@@ -21,8 +21,8 @@
 //! thousands of robots keeps one program in the caches instead of one per
 //! robot.
 //!
-//! Sines and cosines are `crate::trig`'s (musl's algorithm, the same bits
-//! on every platform; the lane run computes a register's lanes together).
+//! Sines and cosines are `crate::trig`'s (the `libm` crate's, the same bits
+//! on every platform, in a lane as alone).
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
