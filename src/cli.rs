@@ -861,13 +861,26 @@ fn with_prepared_timed(
     match prepared {
         Ok(prepared) => {
             report.print(&prepared.warnings);
-            then(&prepared, &report, front)
+            let code = then(&prepared, &report, front);
+            leave_to_exit(prepared);
+            code
         }
         Err(problems) => {
             report.print(&problems);
             EXIT_INPUT
         }
     }
+}
+
+/// Ends the life of a finished command's in-memory results without freeing
+/// them: the process exits right after the command and the operating
+/// system takes its memory back at once, where freeing a large network's
+/// programs and vertex sets allocation by allocation costs about 0.1 s of
+/// one core at 1,000 arms (perf of `syncc run tests/scenarios/ring-1000.sync`:
+/// the run's last tenth of a second was `free`). Only plain data goes here,
+/// never a file, a staged folder or anything whose drop does something.
+fn leave_to_exit<T>(results: T) {
+    std::mem::forget(results);
 }
 
 /// Diagnostics of the run on `path` that read `sources`.

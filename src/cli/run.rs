@@ -302,11 +302,14 @@ pub fn run(
             );
         }
     }
-    stdout::finish(
+    let code = stdout::finish(
         &summary,
         if certified { 0 } else { EXIT_LMI },
         report.options,
-    )
+    );
+    super::leave_to_exit(run_report);
+    super::leave_to_exit(solved);
+    code
 }
 
 /// The programs of the robots whose LMIs were built, in robot order.
