@@ -734,17 +734,16 @@ const PENDULUM: &str = "model Pendulum {
 }
 ";
 
-/// SplitMix64: a small deterministic generator for the structural scenarios
-/// (proptest draws the seed; the failing input is printed in full).
-struct Rng(u64);
+#[path = "support/splitmix.rs"]
+mod splitmix;
+
+/// SplitMix64 (`support/splitmix.rs`) with the draws of the structural
+/// scenarios (proptest draws the seed; the failing input is printed in full).
+struct Rng(splitmix::SplitMix64);
 
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next()
     }
     /// Uniform in `0..n` (`n > 0`).
     fn below(&mut self, n: usize) -> usize {
@@ -752,7 +751,7 @@ impl Rng {
     }
     /// Uniform in `[lo, hi)`.
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        self.0.between(lo, hi)
     }
     fn chance(&mut self, p: f64) -> bool {
         self.range(0.0, 1.0) < p
@@ -849,7 +848,7 @@ struct ModelChoice {
 /// A valid scenario built from `seed`: its text, robot count, joint count
 /// and edge count.
 fn valid_scenario(seed: u64) -> (String, usize, usize, usize) {
-    let rng = &mut Rng(seed);
+    let rng = &mut Rng(splitmix::SplitMix64(seed));
     let models = [
         ModelChoice {
             header: PENDULUM,

@@ -6,28 +6,27 @@
 
 use syncc::trig;
 
-/// splitmix64: a self-contained stream of test words.
-struct Words(u64);
+#[path = "support/splitmix.rs"]
+mod splitmix;
+/// The stream of test words (`support/splitmix.rs`).
+use splitmix::SplitMix64 as Words;
 
-impl Words {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
+/// The draws of these tests.
+trait Draws {
     /// A double of any sign and exponent (every bit pattern equally likely,
     /// NaNs and infinities included).
+    fn any_bits(&mut self) -> f64;
+    /// A uniform double in `[-hi, hi]`.
+    fn within(&mut self, hi: f64) -> f64;
+}
+
+impl Draws for Words {
     fn any_bits(&mut self) -> f64 {
         f64::from_bits(self.next())
     }
 
-    /// A uniform double in `[-hi, hi]`.
     fn within(&mut self, hi: f64) -> f64 {
-        let u = (self.next() >> 11) as f64 / (1u64 << 53) as f64;
-        (2.0 * u - 1.0) * hi
+        (2.0 * self.between(0.0, 1.0) - 1.0) * hi
     }
 }
 
