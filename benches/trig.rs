@@ -1,6 +1,6 @@
 //! syncc's trigonometry (`src/trig.rs`) against the `libm` crate and the
 //! platform's libm (`f64::cos`): 1,024 joint angles in `[-4, 4]` rad, one
-//! value at a time and 4 lanes at a time.
+//! value at a time.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
@@ -27,18 +27,6 @@ fn bench(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
-    g.bench_function("cos_lanes4", |b| {
-        b.iter(|| {
-            black_box(&x)
-                .chunks_exact(4)
-                .map(|q| {
-                    syncc::trig::cos_lanes([q[0], q[1], q[2], q[3]])
-                        .iter()
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-        })
-    });
     g.bench_function("sin_cos_platform", |b| {
         b.iter(|| {
             black_box(&x)
@@ -46,17 +34,6 @@ fn bench(c: &mut Criterion) {
                 .map(|&v| {
                     let (s, c) = v.sin_cos();
                     s + c
-                })
-                .sum::<f64>()
-        })
-    });
-    g.bench_function("sin_cos_lanes4", |b| {
-        b.iter(|| {
-            black_box(&x)
-                .chunks_exact(4)
-                .map(|q| {
-                    let (s, c) = syncc::trig::sin_cos_lanes([q[0], q[1], q[2], q[3]]);
-                    s.iter().sum::<f64>() + c.iter().sum::<f64>()
                 })
                 .sum::<f64>()
         })

@@ -10,12 +10,12 @@
 //! bit). musl documents these as "nearly rounded": below one ulp of error
 //! (docs/simulate.md, "Trigonometry").
 //!
-//! The lane functions call `libm` once per lane: measured on the default
-//! x86-64 target (SSE2, 2 doubles per vector), that is faster than a
-//! branch-free port of musl's kernels over the lanes, which computes both
-//! kernels for every lane (docs/simulate.md has the figures; the port is in
-//! the history of this file, commit 6eff1f5). A scalar and a lane
-//! evaluation of one value agree because both are `libm`'s.
+//! A lane evaluation (the tape's `run_lanes_in`) calls these once per lane:
+//! measured on the default x86-64 target (SSE2, 2 doubles per vector), that
+//! is faster than a branch-free port of musl's kernels over the lanes, which
+//! computes both kernels for every lane (docs/simulate.md has the figures;
+//! the port is in the history of this file, commit 6eff1f5). A scalar and a
+//! lane evaluation of one value agree because both are these functions.
 
 /// `sin x`, bit for bit `libm::sin(x)`.
 #[inline]
@@ -35,23 +35,4 @@ pub fn cos(x: f64) -> f64 {
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)
-}
-
-/// [`sin`] of every lane.
-#[inline]
-pub fn sin_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
-    x.map(sin)
-}
-
-/// [`cos`] of every lane.
-#[inline]
-pub fn cos_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
-    x.map(cos)
-}
-
-/// [`sin_cos`] of every lane: the sines and the cosines.
-#[inline]
-pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
-    let pairs = x.map(sin_cos);
-    (pairs.map(|(s, _)| s), pairs.map(|(_, c)| c))
 }

@@ -1,6 +1,5 @@
 //! syncc's trigonometry (`src/trig.rs`) against the `libm` crate, bit for
-//! bit: the scalar functions and the lane functions (every lane position,
-//! beside NaN and large lanes) on special values, on both
+//! bit (the tape's lanes call the same functions): on special values, on both
 //! sides of every branch boundary of musl's `sin`, `cos` and `__rem_pio2`,
 //! and on random values across all magnitudes.
 
@@ -34,24 +33,7 @@ fn same(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits()
 }
 
-/// Asserts every function on `x`, and the lane functions with `x` in lane
-/// `at` of `others`.
-fn check_lanes<const L: usize>(x: f64, others: [f64; L], at: usize) {
-    let mut v = others;
-    v[at] = x;
-    let s = trig::sin_lanes(v);
-    let c = trig::cos_lanes(v);
-    let (ss, cc) = trig::sin_cos_lanes(v);
-    for l in 0..L {
-        let (es, ec) = (libm::sin(v[l]), libm::cos(v[l]));
-        assert!(same(s[l], es), "sin lane {l} of {v:?}: {} vs {es}", s[l]);
-        assert!(same(c[l], ec), "cos lane {l} of {v:?}: {} vs {ec}", c[l]);
-        assert!(same(ss[l], es), "sin_cos sine lane {l} of {v:?}");
-        assert!(same(cc[l], ec), "sin_cos cosine lane {l} of {v:?}");
-    }
-}
-
-fn check(x: f64, words: &mut Words) {
+fn check(x: f64) {
     let (es, ec) = (libm::sin(x), libm::cos(x));
     assert!(
         same(trig::sin(x), es),
@@ -65,15 +47,6 @@ fn check(x: f64, words: &mut Words) {
     );
     let (s, c) = trig::sin_cos(x);
     assert!(same(s, es) && same(c, ec), "sin_cos({x:e})");
-    let others4 = [(); 4].map(|_| words.within(10.0));
-    check_lanes(x, others4, (words.next() % 4) as usize);
-    check_lanes(
-        x,
-        [words.within(1e7), f64::NAN],
-        (words.next() % 2) as usize,
-    );
-    let others8 = [(); 8].map(|_| words.within(4.0));
-    check_lanes(x, others8, (words.next() % 8) as usize);
 }
 
 /// `x` and its neighbours up to `ulps` doubles away on both sides.
@@ -84,7 +57,6 @@ fn around(x: f64, ulps: u64) -> impl Iterator<Item = f64> {
 
 #[test]
 fn special_values_match_libm() {
-    let mut w = Words(1);
     let specials = [
         0.0,
         -0.0,
@@ -108,15 +80,14 @@ fn special_values_match_libm() {
     ];
     for &x in &specials {
         for y in around(x, 3) {
-            check(y, &mut w);
-            check(-y, &mut w);
+            check(y);
+            check(-y);
         }
     }
 }
 
 #[test]
 fn multiples_of_a_quarter_pi_match_libm() {
-    let mut w = Words(2);
     let quarter = std::f64::consts::FRAC_PI_4;
     let ks = (0..=80u64).chain([
         1000,
@@ -132,15 +103,14 @@ fn multiples_of_a_quarter_pi_match_libm() {
     ]);
     for k in ks {
         for y in around(k as f64 * quarter, 6) {
-            check(y, &mut w);
-            check(-y, &mut w);
+            check(y);
+            check(-y);
         }
     }
 }
 
 #[test]
 fn branch_boundaries_match_libm() {
-    let mut w = Words(3);
     // The high words musl compares |x| with (sin.rs, cos.rs, rem_pio2.rs).
     let highs: [u64; 16] = [
         0x0010_0000,
@@ -163,8 +133,8 @@ fn branch_boundaries_match_libm() {
     for &h in &highs {
         for edge in [h << 32, ((h + 1) << 32) - 1, (h + 1) << 32] {
             for y in around(f64::from_bits(edge), 4) {
-                check(y, &mut w);
-                check(-y, &mut w);
+                check(y);
+                check(-y);
             }
         }
     }
@@ -177,14 +147,14 @@ fn random_values_match_libm(n: usize, seed: u64) {
     let half_pi = std::f64::consts::FRAC_PI_2;
     for _ in 0..n {
         let a = w.any_bits();
-        check(a, &mut w);
+        check(a);
         let b = w.within(10.0);
-        check(b, &mut w);
+        check(b);
         let c = w.within(1_647_099.0);
-        check(c, &mut w);
+        check(c);
         let exponent = w.next() % 2047;
         let d = f64::from_bits((exponent << 52) | (w.next() >> 12) | (w.next() & (1 << 63)));
-        check(d, &mut w);
+        check(d);
         let k = (w.next() % (1 << 21)) as f64;
         let e = f64::from_bits(
             (k * half_pi)
@@ -192,7 +162,7 @@ fn random_values_match_libm(n: usize, seed: u64) {
                 .wrapping_add(w.next() % 64)
                 .wrapping_sub(32),
         );
-        check(e, &mut w);
+        check(e);
     }
 }
 

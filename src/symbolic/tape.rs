@@ -799,18 +799,12 @@ fn other_lanes<const L: usize>(ins: Instr, r: &mut [[f64; L]], at: &mut impl FnM
             let (x, y) = (r[at(a)], r[at(b)]);
             r[at(d)] = std::array::from_fn(|l| x[l].powf(y[l]));
         }
-        Instr::Sin(d, a) => {
-            let x = r[at(a)];
-            r[at(d)] = trig::sin_lanes(x);
-        }
-        Instr::Cos(d, a) => {
-            let x = r[at(a)];
-            r[at(d)] = trig::cos_lanes(x);
-        }
+        Instr::Sin(d, a) => unary(r, at(d), at(a), trig::sin),
+        Instr::Cos(d, a) => unary(r, at(d), at(a), trig::cos),
         Instr::SinCos(s, c, a) => {
-            let (sv, cv) = trig::sin_cos_lanes(r[at(a)]);
-            r[at(s)] = sv;
-            r[at(c)] = cv;
+            let pairs = r[at(a)].map(trig::sin_cos);
+            r[at(s)] = pairs.map(|(sv, _)| sv);
+            r[at(c)] = pairs.map(|(_, cv)| cv);
         }
         Instr::Sqrt(d, a) => unary(r, at(d), at(a), f64::sqrt),
         Instr::Exp(d, a) => unary(r, at(d), at(a), f64::exp),
