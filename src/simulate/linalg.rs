@@ -87,50 +87,41 @@ pub fn cholesky_solve_lanes<const L: usize>(
         let d = s.map(f64::sqrt);
         a[j * n + j] = d;
         for i in (j + 1)..n {
-            let mut s = a[j * n + i];
-            for k in 0..j {
-                let (x, y) = (a[k * n + i], a[k * n + j]);
-                for l in 0..L {
-                    s[l] -= x[l] * y[l];
-                }
-            }
-            for l in 0..L {
-                s[l] /= d[l];
-            }
-            a[j * n + i] = s;
+            let terms = (0..j).map(|k| (a[k * n + i], a[k * n + j]));
+            a[j * n + i] = reduce_then_divide(a[j * n + i], terms, d);
         }
     }
     // Forward substitution L y = b.
     for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            let (x, y) = (a[k * n + i], b[k]);
-            for l in 0..L {
-                s[l] -= x[l] * y[l];
-            }
-        }
-        let d = a[i * n + i];
-        for l in 0..L {
-            s[l] /= d[l];
-        }
-        b[i] = s;
+        let terms = (0..i).map(|k| (a[k * n + i], b[k]));
+        b[i] = reduce_then_divide(b[i], terms, a[i * n + i]);
     }
     // Back substitution L' x = y.
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            let (x, y) = (a[i * n + k], b[k]);
-            for l in 0..L {
-                s[l] -= x[l] * y[l];
-            }
-        }
-        let d = a[i * n + i];
-        for l in 0..L {
-            s[l] /= d[l];
-        }
-        b[i] = s;
+        let terms = ((i + 1)..n).map(|k| (a[i * n + k], b[k]));
+        b[i] = reduce_then_divide(b[i], terms, a[i * n + i]);
     }
     ok
+}
+
+/// `(s - x_1 y_1 - x_2 y_2 - ...) / d` lane by lane, the products
+/// subtracted in the order of `terms`: the step [`cholesky_solve_lanes`]
+/// takes for every entry below the diagonal and every substitution.
+#[inline(always)]
+fn reduce_then_divide<const L: usize>(
+    mut s: [f64; L],
+    terms: impl Iterator<Item = ([f64; L], [f64; L])>,
+    d: [f64; L],
+) -> [f64; L] {
+    for (x, y) in terms {
+        for l in 0..L {
+            s[l] -= x[l] * y[l];
+        }
+    }
+    for l in 0..L {
+        s[l] /= d[l];
+    }
+    s
 }
 
 /// `y += alpha * m * x` for a column-major `n x n` slice `m`, column by
