@@ -13,7 +13,8 @@ use super::stdout;
 use super::target::{FolderKind, FolderStaging, Target};
 use super::{Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
-use std::time::Instant;
+use std::thread::ScopedJoinHandle;
+use std::time::{Duration, Instant};
 use syncc::lmi;
 use syncc::pipeline::{self, Prepared, SolveResult};
 use syncc::report;
@@ -74,6 +75,23 @@ fn trajectory_plan(requested: Option<Trajectories>, robots: usize) -> (usize, bo
     }
 }
 
+/// The LMI solve ([`pipeline::solve_lmis`]) and its wall-clock time.
+type TimedSolve = (Vec<SolveResult>, Duration);
+
+/// How [`run`] goes about a scenario, decided before any work.
+#[derive(Clone, Copy)]
+struct Plan {
+    /// Every how many samples the CSV and the figure keep one.
+    every: usize,
+    /// Whether `trajectories.csv` is written.
+    write_csv: bool,
+    /// A summarised report (more than [`report::LARGE_FLEET`] robots).
+    summarised: bool,
+    /// The two loops run side by side, the tracking-only one beside the
+    /// solve.
+    beside: bool,
+}
+
 /// Runs everything and writes the report; returns the exit code.
 pub fn run(
     prepared: &Prepared,
@@ -81,8 +99,53 @@ pub fn run(
     report: &Report,
     verdicts: &dyn Fn(&[SolveResult]),
 ) -> u8 {
-    let (file, output, quiet) = (request.file, request.output, request.quiet);
     let (every, write_csv) = trajectory_plan(request.trajectories, prepared.scenario.robots.len());
+    // Up to report::LARGE_FLEET robots, the LMI files (lmi.txt, lmi.json,
+    // the SDPA files) depend on the programs alone: a second thread renders
+    // and writes them while the simulation runs. Its loops then run side by
+    // side when the CSV allows (output::loops_side_by_side): the
+    // tracking-only loop, which needs no gains, starts beside the solve.
+    let summarised = prepared.scenario.robots.len() > report::LARGE_FLEET;
+    let plan = Plan {
+        every,
+        write_csv,
+        summarised,
+        beside: !summarised && output::loops_side_by_side(prepared, every, write_csv),
+    };
+    std::thread::scope(|scope| {
+        // With the loops side by side, the solve, the longest stage before
+        // the synchronised loop, starts at once on its own thread, beside
+        // the staging of the report folder and the compile of the loops; it
+        // prints nothing: its errors and verdicts are printed when it is
+        // joined, after the staging's.
+        let solving = plan.beside.then(|| {
+            scope.spawn(|| {
+                let started = Instant::now();
+                let solutions = pipeline::solve_lmis(prepared);
+                (solutions, started.elapsed())
+            })
+        });
+        run_staged(prepared, request, report, verdicts, plan, solving)
+    })
+}
+
+/// [`run`] by `plan`, once the solve is started (`solving`, when the loops
+/// run side by side) or not (`None`: it runs when the gains are needed).
+fn run_staged(
+    prepared: &Prepared,
+    request: &RunRequest<'_>,
+    report: &Report,
+    verdicts: &dyn Fn(&[SolveResult]),
+    plan: Plan,
+    solving: Option<ScopedJoinHandle<'_, TimedSolve>>,
+) -> u8 {
+    let (file, output, quiet) = (request.file, request.output, request.quiet);
+    let Plan {
+        every,
+        write_csv,
+        summarised,
+        beside,
+    } = plan;
     let name = &prepared.scenario.name;
     let shown = output.map_or_else(|| format!("out/{name}"), str::to_owned);
     let target = match Target::folder(&shown, FolderKind::Report) {
@@ -106,15 +169,26 @@ pub fn run(
     } else {
         None
     };
-    // The solve and the conservatism figure, timed, then the verdicts; an
-    // LMI error is printed and is the exit code.
-    let solve_stage = |timings: &mut Vec<(&str, std::time::Duration)>| {
-        let started = Instant::now();
-        let mut solutions = pipeline::solve_lmis(prepared);
-        timings.push(("solve and certify", started.elapsed()));
-        let started = Instant::now();
-        pipeline::sample_conservatism(prepared, &mut solutions);
-        timings.push(("conservatism sampling", started.elapsed()));
+    // The solve (joined when it was started, else run here), timed, and
+    // with `sample_here` the conservatism figure; then the verdicts. An LMI
+    // error is printed and is the exit code.
+    let solving = std::cell::Cell::new(solving);
+    let solve_stage = |timings: &mut Vec<(&str, Duration)>, sample_here: bool| {
+        let (mut solutions, elapsed) = match solving.take() {
+            Some(handle) => handle
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+            None => {
+                let started = Instant::now();
+                (pipeline::solve_lmis(prepared), started.elapsed())
+            }
+        };
+        timings.push(("solve and certify", elapsed));
+        if sample_here {
+            let started = Instant::now();
+            pipeline::sample_conservatism(prepared, &mut solutions);
+            timings.push(("conservatism sampling", started.elapsed()));
+        }
         if let Some(Err(e)) = solutions.iter().find(|s| s.is_err()) {
             report.print([e]);
             return Err(EXIT_LMI);
@@ -122,12 +196,6 @@ pub fn run(
         verdicts(&solutions);
         Ok(solutions)
     };
-    // Up to report::LARGE_FLEET robots, the LMI files (lmi.txt, lmi.json,
-    // the SDPA files) depend on the programs alone: a second thread renders
-    // and writes them while the simulation runs. Its loops then run side by
-    // side when the CSV allows (output::loops_side_by_side): the
-    // tracking-only loop, which needs no gains, starts beside the solve.
-    let summarised = prepared.scenario.robots.len() > report::LARGE_FLEET;
     // The LMI files rendered and written into the staged folder, timed.
     let write_programs = |staged: &mut FolderStaging, programs: &[&lmi::LmiProgram]| {
         let rendering = Instant::now();
@@ -137,10 +205,8 @@ pub fn run(
             .collect();
         (staged.write_all(&files, Vec::new()), rendering.elapsed())
     };
-    let solved = std::sync::OnceLock::new();
-    let (simulated, early) = if !summarised
-        && output::loops_side_by_side(prepared, every, write_csv)
-    {
+    let mut solved = std::sync::OnceLock::new();
+    let (simulated, early) = if beside {
         let staged = &mut staging;
         let beside = std::thread::scope(|scope| {
             let simulated = output::run_simulation_beside(
@@ -149,32 +215,50 @@ pub fn run(
                 csv.as_mut().map(|f| f as &mut (dyn std::io::Write + Send)),
                 quiet,
                 || {
-                    let solutions = solved.get_or_init(|| solve_stage(&mut timings));
+                    let solutions = solved.get_or_init(|| solve_stage(&mut timings, false));
                     let solutions = solutions.as_ref().map_err(|code| *code)?;
+                    // The conservatism figure is the report's alone: it is
+                    // sampled beside the synchronised loop, which needs
+                    // only the gains.
+                    let sampling = scope.spawn(move || {
+                        let started = Instant::now();
+                        let samples = pipeline::conservatism_samples(prepared, solutions);
+                        (samples, started.elapsed())
+                    });
                     let programs = programs_of(solutions);
                     let early = scope.spawn(move || write_programs(staged, &programs));
                     let gains = pipeline::gains_or_zero(prepared, solutions);
-                    Ok((gains, (early, Instant::now())))
+                    Ok((gains, (early, sampling, Instant::now())))
                 },
             );
-            simulated.map(|(simulated, (early, started))| {
+            // A panic of either thread is the process's internal error, as
+            // it would be on this thread.
+            simulated.map(|(simulated, (early, sampling, started))| {
                 let early = early
                     .join()
                     .unwrap_or_else(|p| std::panic::resume_unwind(p));
-                (simulated, early, started)
+                let sampling = sampling
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                (simulated, early, sampling, started)
             })
         });
         match beside {
-            Ok((simulated, early, started)) => {
+            Ok((simulated, early, (samples, sampled_in), started)) => {
                 // From the gains on (the tracking-only loop began beside the
                 // solve).
                 timings.push(("simulate", started.elapsed()));
+                // on its own thread, inside the simulation's wall time above
+                timings.push(("conservatism (beside)", sampled_in));
+                if let Some(Ok(solutions)) = solved.get_mut() {
+                    samples.apply(solutions);
+                }
                 (simulated, Some(early))
             }
             Err(code) => return code,
         }
     } else {
-        let solutions = match solved.get_or_init(|| solve_stage(&mut timings)) {
+        let solutions = match solved.get_or_init(|| solve_stage(&mut timings, true)) {
             Ok(s) => s,
             Err(code) => return *code,
         };
