@@ -249,7 +249,7 @@ fn run_staged(
                 // solve).
                 timings.push(("simulate", started.elapsed()));
                 // on its own thread, inside the simulation's wall time above
-                timings.push(("conservatism (beside)", sampled_in));
+                timings.push(("conservatism sampling", sampled_in));
                 if let Some(Ok(solutions)) = solved.get_mut() {
                     samples.apply(solutions);
                 }
