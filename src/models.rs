@@ -1324,12 +1324,11 @@ impl Reference for CompiledReference {
         run_tape(&self.tape, workspace, |inputs| inputs[0] = t);
         let regs = &workspace.values;
         let outputs = self.tape.output_registers();
-        for (k, reg) in outputs.iter().enumerate().take(3 * n) {
-            let v = regs.get(*reg as usize).copied().unwrap_or(f64::NAN);
-            match k / n {
-                0 => r[k] = v,
-                1 => dr[k - n] = v,
-                _ => ddr[k - 2 * n] = v,
+        // the outputs are x_r, x_r', x_r'', n each
+        for (block, values) in [r, dr, ddr].into_iter().enumerate() {
+            let registers = outputs.get(block * n..).unwrap_or(&[]);
+            for (v, &reg) in values.iter_mut().take(n).zip(registers) {
+                *v = regs.get(reg as usize).copied().unwrap_or(f64::NAN);
             }
         }
     }

@@ -874,23 +874,21 @@ impl<'a> ClosedLoop<'a> {
     /// `bound` in absolute value.
     pub fn check_state(&self, t: f64, y: &[f64], bound: f64) -> Result<(), SimulateError> {
         let n = self.n;
-        for (i, r) in self.net.robots.iter().enumerate() {
-            let block = &y[2 * n * i..2 * n * (i + 1)];
-            for (k, &v) in block.iter().enumerate() {
-                let what = if k < n { "angle" } else { "velocity" };
-                let joint = k % n + 1;
-                if !v.is_finite() || v.abs() > bound {
-                    return Err(SimulateError::Diverged {
-                        robot: r.name.clone(),
-                        time: t,
-                        quantity: format!("{what} of joint {joint}"),
-                        value: v,
-                        bound,
-                    });
-                }
-            }
-        }
-        Ok(())
+        let robots = &self.net.robots;
+        let state = &y[..(2 * n * robots.len()).min(y.len())];
+        // One pass over the state; which robot and joint only on failure.
+        let Some(at) = state.iter().position(|v| !v.is_finite() || v.abs() > bound) else {
+            return Ok(());
+        };
+        let (robot, k) = (at / (2 * n), at % (2 * n));
+        let what = if k < n { "angle" } else { "velocity" };
+        Err(SimulateError::Diverged {
+            robot: robots[robot].name.clone(),
+            time: t,
+            quantity: format!("{what} of joint {}", k % n + 1),
+            value: state[at],
+            bound,
+        })
     }
 }
 
