@@ -1193,15 +1193,27 @@ impl simulate::ManipulatorPair for CompiledPair {
         }
     }
 
-    /// The tape run once over the lanes ([`Tape::run_lanes_in`]), the
+    /// The tape run once over the first `lanes` lanes
+    /// ([`Tape::run_first_lanes_in`]; all of them from [`LANES`] on), the
     /// outputs copied per lane as [`AbcOrder::write`] does; on failure (a
     /// work area of another program) every output is NaN.
-    fn eval_lanes_with(&self, workspace: &mut LaneWorkspace, inputs: &[Lane], out: &mut [Lane]) {
+    fn eval_lanes_with(
+        &self,
+        workspace: &mut LaneWorkspace,
+        lanes: usize,
+        inputs: &[Lane],
+        out: &mut [Lane],
+    ) {
         let regs = &mut workspace.values;
         let n = 2 * self.joints;
         let ran = regs.len() >= n && inputs.len() >= n && {
             regs[..n].copy_from_slice(&inputs[..n]);
-            self.tape.run_lanes_in(regs).is_ok()
+            match lanes {
+                ..=2 => self.tape.run_first_lanes_in::<2, LANES>(regs),
+                3 => self.tape.run_first_lanes_in::<3, LANES>(regs),
+                _ => self.tape.run_lanes_in(regs),
+            }
+            .is_ok()
         };
         if !ran {
             regs.fill([f64::NAN; LANES]);

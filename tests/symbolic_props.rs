@@ -178,7 +178,20 @@ proptest! {
                 lanes[k][l] = v;
             }
         }
+        let mut first_two = lanes.clone();
         tape.run_lanes_in(&mut lanes).unwrap();
+        // the first two lanes alone: the same values there, the others untouched
+        let untouched = first_two.clone();
+        tape.run_first_lanes_in::<2, 4>(&mut first_two).unwrap();
+        for (r, (two, before)) in first_two.iter().zip(&untouched).enumerate() {
+            for l in 0..4 {
+                let (got, want) = if l < 2 { (two[l], lanes[r][l]) } else { (two[l], before[l]) };
+                prop_assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "register {r}, lane {l} of two: {got} against {want}"
+                );
+            }
+        }
         for (l, x) in inputs.iter().enumerate() {
             let mut regs = tape.registers();
             regs[..5].copy_from_slice(x);

@@ -58,67 +58,81 @@ pub fn cholesky_solve(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
     true
 }
 
-/// [`cholesky_solve`] of `L` systems at once, lane `l` of every entry
-/// being system `l` (`a` column-major `n x n`, `b` of `n`): each lane gets
-/// exactly the operations of [`cholesky_solve`], in its order, so a lane
-/// whose flag is `true` holds the same solution bit for bit; a lane whose
-/// flag is `false` is one for which [`cholesky_solve`] returns `false`,
-/// its values unspecified. The lanes' divisions and square roots are
-/// independent, so the processor overlaps them.
+/// `[f(0), ..., f(W - 1), 0, ..., 0]`: a lane vector of which only the
+/// first `W` lanes are computed (the lane kernels below compute no more).
 #[inline(always)]
-pub fn cholesky_solve_lanes<const L: usize>(
+pub fn first_lanes<const W: usize, const L: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; L] {
+    const { assert!(W <= L) };
+    let mut v = [0.0; L];
+    for (l, x) in v.iter_mut().enumerate().take(W) {
+        *x = f(l);
+    }
+    v
+}
+
+/// [`cholesky_solve`] of the systems in the first `W` of `L` lanes at
+/// once, lane `l` of every entry being system `l` (`a` column-major
+/// `n x n`, `b` of `n`): each lane gets exactly the operations of
+/// [`cholesky_solve`], in its order, so a lane whose flag is `true` holds
+/// the same solution bit for bit; a lane whose flag is `false` is one for
+/// which [`cholesky_solve`] returns `false` (or a lane from `W` on, which
+/// is not computed), its values unspecified. The lanes' divisions and
+/// square roots are independent, so the processor overlaps them.
+#[inline(always)]
+pub fn cholesky_solve_lanes<const W: usize, const L: usize>(
     n: usize,
     a: &mut [[f64; L]],
     b: &mut [[f64; L]],
 ) -> [bool; L] {
     let (a, b) = (&mut a[..n * n], &mut b[..n]);
-    let mut ok = [true; L];
+    let mut ok: [bool; L] = std::array::from_fn(|l| l < W);
     for j in 0..n {
         let mut s = a[j * n + j];
         for k in 0..j {
             let v = a[k * n + j];
-            for l in 0..L {
+            for l in 0..W {
                 s[l] -= v[l] * v[l];
             }
         }
-        for l in 0..L {
+        for l in 0..W {
             ok[l] &= s[l].is_finite() && s[l] > 0.0;
         }
-        let d = s.map(f64::sqrt);
+        let d = first_lanes::<W, L>(|l| s[l].sqrt());
         a[j * n + j] = d;
         for i in (j + 1)..n {
             let terms = (0..j).map(|k| (a[k * n + i], a[k * n + j]));
-            a[j * n + i] = reduce_then_divide(a[j * n + i], terms, d);
+            a[j * n + i] = reduce_then_divide::<W, L>(a[j * n + i], terms, d);
         }
     }
     // Forward substitution L y = b.
     for i in 0..n {
         let terms = (0..i).map(|k| (a[k * n + i], b[k]));
-        b[i] = reduce_then_divide(b[i], terms, a[i * n + i]);
+        b[i] = reduce_then_divide::<W, L>(b[i], terms, a[i * n + i]);
     }
     // Back substitution L' x = y.
     for i in (0..n).rev() {
         let terms = ((i + 1)..n).map(|k| (a[i * n + k], b[k]));
-        b[i] = reduce_then_divide(b[i], terms, a[i * n + i]);
+        b[i] = reduce_then_divide::<W, L>(b[i], terms, a[i * n + i]);
     }
     ok
 }
 
-/// `(s - x_1 y_1 - x_2 y_2 - ...) / d` lane by lane, the products
-/// subtracted in the order of `terms`: the step [`cholesky_solve_lanes`]
-/// takes for every entry below the diagonal and every substitution.
+/// `(s - x_1 y_1 - x_2 y_2 - ...) / d` in the first `W` lanes, the
+/// products subtracted in the order of `terms`: the step
+/// [`cholesky_solve_lanes`] takes for every entry below the diagonal and
+/// every substitution.
 #[inline(always)]
-fn reduce_then_divide<const L: usize>(
+fn reduce_then_divide<const W: usize, const L: usize>(
     mut s: [f64; L],
     terms: impl Iterator<Item = ([f64; L], [f64; L])>,
     d: [f64; L],
 ) -> [f64; L] {
     for (x, y) in terms {
-        for l in 0..L {
+        for l in 0..W {
             s[l] -= x[l] * y[l];
         }
     }
-    for l in 0..L {
+    for l in 0..W {
         s[l] /= d[l];
     }
     s
@@ -139,10 +153,11 @@ pub fn mat_vec_add(n: usize, y: &mut [f64], alpha: f64, m: &[f64], x: &[f64]) {
     }
 }
 
-/// [`mat_vec_add`] of `L` systems at once, lane `l` of every entry being
-/// system `l`: each lane gets exactly its operations, in its order.
+/// [`mat_vec_add`] of the systems in the first `W` of `L` lanes at once,
+/// lane `l` of every entry being system `l`: each lane gets exactly its
+/// operations, in its order (the lanes from `W` on are not computed).
 #[inline(always)]
-pub fn lane_mat_vec_add<const L: usize>(
+pub fn lane_mat_vec_add<const W: usize, const L: usize>(
     n: usize,
     y: &mut [[f64; L]],
     alpha: f64,
@@ -151,10 +166,12 @@ pub fn lane_mat_vec_add<const L: usize>(
 ) {
     let (y, m, x) = (&mut y[..n], &m[..n * n], &x[..n]);
     for j in 0..n {
-        let s: [f64; L] = std::array::from_fn(|l| alpha * x[j][l]);
+        let s: [f64; L] = first_lanes::<W, L>(|l| alpha * x[j][l]);
         let col = &m[j * n..(j + 1) * n];
         for i in 0..n {
-            y[i] = std::array::from_fn(|l| y[i][l] + col[i][l] * s[l]);
+            for l in 0..W {
+                y[i][l] += col[i][l] * s[l];
+            }
         }
     }
 }
@@ -225,7 +242,7 @@ mod tests {
         ];
         let mut a: Vec<[f64; 3]> = (0..9).map(|k| systems.map(|s| s.0[k])).collect();
         let mut b: Vec<[f64; 3]> = (0..3).map(|k| systems.map(|s| s.1[k])).collect();
-        let ok = cholesky_solve_lanes(3, &mut a, &mut b);
+        let ok = cholesky_solve_lanes::<3, 3>(3, &mut a, &mut b);
         for (l, (a0, b0)) in systems.iter().enumerate() {
             let (mut a1, mut b1) = (*a0, *b0);
             assert_eq!(ok[l], cholesky_solve(3, &mut a1, &mut b1));
@@ -236,6 +253,17 @@ mod tests {
             }
         }
         assert_eq!(ok, [true, true, false]);
+        // the first two lanes alone: the same solutions, the third untouched
+        let mut a2: Vec<[f64; 3]> = (0..9).map(|k| systems.map(|s| s.0[k])).collect();
+        let mut b2: Vec<[f64; 3]> = (0..3).map(|k| systems.map(|s| s.1[k])).collect();
+        let ok2 = cholesky_solve_lanes::<2, 3>(3, &mut a2, &mut b2);
+        assert_eq!(ok2, [true, true, false]);
+        for k in 0..3 {
+            for l in 0..2 {
+                assert_eq!(b2[k][l].to_bits(), b[k][l].to_bits());
+            }
+            assert_eq!(b2[k][2].to_bits(), systems[2].1[k].to_bits());
+        }
     }
 
     #[test]

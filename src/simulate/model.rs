@@ -126,14 +126,23 @@ pub trait ManipulatorPair: Send + Sync {
         let _ = members;
         LaneWorkspace::default()
     }
-    /// Evaluates the pairs of a [`ManipulatorPair::lane_workspace`] at
-    /// once: `inputs` are `q` (n) then `dq` (n), a value per lane, and
-    /// `out` receives per lane the plant's A, B (column-major), C, then
-    /// the model's. Lane `l` must get exactly the values of
-    /// [`ManipulatorPair::eval_pair_with`] of its pair; must not allocate.
+    /// Evaluates the first `lanes` pairs of a
+    /// [`ManipulatorPair::lane_workspace`] at once: `inputs` are `q` (n)
+    /// then `dq` (n), a value per lane, and `out` receives per lane the
+    /// plant's A, B (column-major), C, then the model's. Lane `l` below
+    /// `lanes` must get exactly the values of
+    /// [`ManipulatorPair::eval_pair_with`] of its pair; the values of the
+    /// lanes from `lanes` on are unspecified (a lane with fewer robots than
+    /// [`LANES`] need not compute its spare lanes); must not allocate.
     /// The default (for pairs without a lane class) writes NaN.
-    fn eval_lanes_with(&self, workspace: &mut LaneWorkspace, inputs: &[Lane], out: &mut [Lane]) {
-        let _ = (workspace, inputs);
+    fn eval_lanes_with(
+        &self,
+        workspace: &mut LaneWorkspace,
+        lanes: usize,
+        inputs: &[Lane],
+        out: &mut [Lane],
+    ) {
+        let _ = (workspace, lanes, inputs);
         out.fill([f64::NAN; LANES]);
     }
 }

@@ -22,7 +22,8 @@
 //! their models in one lane evaluation and their inertia systems in one
 //! lane solve, each lane with exactly its robot's operations (so the same
 //! values), the interpreter's dispatch shared and the lanes' divisions
-//! overlapped; such robots keep no register file of their own.
+//! overlapped, and a lane of fewer robots computing only theirs; such
+//! robots keep no register file of their own.
 
 use std::sync::Arc;
 
@@ -30,7 +31,9 @@ use rayon::prelude::*;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::{cholesky_solve, cholesky_solve_lanes, lane_mat_vec_add, mat_vec_add};
+use super::linalg::{
+    cholesky_solve, cholesky_solve_lanes, first_lanes, lane_mat_vec_add, mat_vec_add,
+};
 use super::model::{AbcMut, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES};
 use super::ode::OdeSystem;
 use super::signal::{Disturbance, Reference};
@@ -566,7 +569,8 @@ impl BlockLanes {
 }
 
 /// The joint work of up to [`LANES`] robots of one lane class in a block
-/// (spare lanes repeat the last robot and are discarded).
+/// (the spare lanes' register files repeat the last robot's; they are not
+/// computed).
 struct LaneWork {
     /// The robots, block-local indices (1 to [`LANES`] of them).
     members: Vec<usize>,
@@ -1073,9 +1077,18 @@ fn block_dynamics(
         ..
     } = lanes;
     for lane in list.iter_mut() {
-        with_joints!(n, |n| lane_dynamics_n(
-            n, work, lane, scratch, robots, sync, t, outputs, dy
-        ))
+        // only as many lanes as the lane has robots are computed
+        match lane.members.len() {
+            ..=2 => with_joints!(n, |n| lane_dynamics_n::<2>(
+                n, work, lane, scratch, robots, sync, t, outputs, dy
+            )),
+            3 => with_joints!(n, |n| lane_dynamics_n::<3>(
+                n, work, lane, scratch, robots, sync, t, outputs, dy
+            )),
+            _ => with_joints!(n, |n| lane_dynamics_n::<LANES>(
+                n, work, lane, scratch, robots, sync, t, outputs, dy
+            )),
+        }
     }
     lanes.failed = work.iter().any(|w| w.failure.is_some());
 }
@@ -1299,12 +1312,15 @@ fn solve_failure(r: &RobotSpec, t: f64, xs: &[f64], dxs: &[f64]) -> SimulateErro
 /// their inertia systems in one lane solve, then each robot's tau_s, tau
 /// (with `outputs` d and z) and block of `dy`, or its failure. Each robot
 /// gets exactly the operations of [`robot_dynamics_n`], so the same
-/// values. Every lane vector is built whole from the robots' values (not
+/// values. Only the first `ACTIVE` lanes are computed (at least the lane's
+/// robots, [`block_dynamics`] picks it): a lane of two robots does the
+/// arithmetic and trigonometry of two, not of [`LANES`]. Every lane
+/// vector is built whole from the robots' values (not
 /// lane by lane into memory), so that reading it back is not stalled by
 /// narrower stores still in flight.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn lane_dynamics_n(
+fn lane_dynamics_n<const ACTIVE: usize>(
     n: usize,
     work: &mut [RobotWork],
     lane: &mut LaneWork,
@@ -1330,7 +1346,7 @@ fn lane_dynamics_n(
         a,
         dm,
     } = scratch;
-    let members = &members[..members.len().min(LANES)];
+    let members = &members[..members.len().min(ACTIVE)];
     let Some(&last) = members.last() else {
         return;
     };
@@ -1356,11 +1372,12 @@ fn lane_dynamics_n(
     let (d, rest) = rest.split_at_mut(n);
     let (z, rhs) = rest.split_at_mut(n);
     {
-        // spare lanes repeat the last robot
+        // spare lanes (not computed) read the last robot
         let rows: [&[f64]; LANES] =
             std::array::from_fn(|l| &work[members.get(l).copied().unwrap_or(last)].values[..]);
-        let lane_of =
-            |rank: usize, j: usize| -> Lane { std::array::from_fn(|l| rows[l][rank * n + j]) };
+        let lane_of = |rank: usize, j: usize| -> Lane {
+            first_lanes::<ACTIVE, LANES>(|l| rows[l][rank * n + j])
+        };
         for j in 0..n {
             inputs[j] = lane_of(X, j);
             inputs[n + j] = lane_of(DX, j);
@@ -1371,7 +1388,7 @@ fn lane_dynamics_n(
             dist[j] = lane_of(W, j);
         }
     }
-    pair.eval_lanes_with(models, inputs, abc);
+    pair.eval_lanes_with(models, ACTIVE, inputs, abc);
     let (e, q, qd, diff, dist) = (&*e, &*q, &*qd, &*diff, &*dist);
     let (plant, model) = abc.split_at(m);
     let (pa, rest) = plant.split_at(nn);
@@ -1385,41 +1402,41 @@ fn lane_dynamics_n(
     let (h2, jw) = rest.split_at(nn);
     ts.fill([0.0; LANES]);
     if sync {
-        lane_mat_vec_add(n, ts, 1.0, ks, diff);
+        lane_mat_vec_add::<ACTIVE, LANES>(n, ts, 1.0, ks, diff);
     }
     // tau = A^ q' + B^ q + C^ - K e + tau_s (eq. 2)
     for k in 0..n {
-        tau[k] = std::array::from_fn(|l| ch[k][l] + ts[k][l]);
+        tau[k] = first_lanes::<ACTIVE, LANES>(|l| ch[k][l] + ts[k][l]);
     }
-    lane_mat_vec_add(n, tau, 1.0, ah, qd);
-    lane_mat_vec_add(n, tau, 1.0, bh, q);
-    lane_mat_vec_add(n, tau, -1.0, gain, e);
+    lane_mat_vec_add::<ACTIVE, LANES>(n, tau, 1.0, ah, qd);
+    lane_mat_vec_add::<ACTIVE, LANES>(n, tau, 1.0, bh, q);
+    lane_mat_vec_add::<ACTIVE, LANES>(n, tau, -1.0, gain, e);
     if outputs {
         // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
         for k in 0..n {
-            d[k] = std::array::from_fn(|l| dist[k][l] + (ch[k][l] - pc[k][l]));
+            d[k] = first_lanes::<ACTIVE, LANES>(|l| dist[k][l] + (ch[k][l] - pc[k][l]));
         }
         for k in 0..nn {
-            dm[k] = std::array::from_fn(|l| ah[k][l] - pa[k][l]);
+            dm[k] = first_lanes::<ACTIVE, LANES>(|l| ah[k][l] - pa[k][l]);
         }
-        lane_mat_vec_add(n, d, 1.0, dm, qd);
+        lane_mat_vec_add::<ACTIVE, LANES>(n, d, 1.0, dm, qd);
         for k in 0..nn {
-            dm[k] = std::array::from_fn(|l| bh[k][l] - pb[k][l]);
+            dm[k] = first_lanes::<ACTIVE, LANES>(|l| bh[k][l] - pb[k][l]);
         }
-        lane_mat_vec_add(n, d, 1.0, dm, q);
+        lane_mat_vec_add::<ACTIVE, LANES>(n, d, 1.0, dm, q);
         // z = H1 e + H2 sum_j (e_i - e_j) + J u, u = tau_s (eq. 7)
         z.fill([0.0; LANES]);
-        lane_mat_vec_add(n, z, 1.0, h1, e);
-        lane_mat_vec_add(n, z, -1.0, h2, diff);
-        lane_mat_vec_add(n, z, 1.0, jw, ts);
+        lane_mat_vec_add::<ACTIVE, LANES>(n, z, 1.0, h1, e);
+        lane_mat_vec_add::<ACTIVE, LANES>(n, z, -1.0, h2, diff);
+        lane_mat_vec_add::<ACTIVE, LANES>(n, z, 1.0, jw, ts);
     }
     // A x'' = tau + w - B x' - C (eq. 1)
     for k in 0..n {
-        rhs[k] = std::array::from_fn(|l| tau[k][l] + dist[k][l] - pc[k][l]);
+        rhs[k] = first_lanes::<ACTIVE, LANES>(|l| tau[k][l] + dist[k][l] - pc[k][l]);
     }
-    lane_mat_vec_add(n, rhs, -1.0, pb, &inputs[n..]);
+    lane_mat_vec_add::<ACTIVE, LANES>(n, rhs, -1.0, pb, &inputs[n..]);
     a.copy_from_slice(pa);
-    let solved = cholesky_solve_lanes(n, a, rhs);
+    let solved = cholesky_solve_lanes::<ACTIVE, LANES>(n, a, rhs);
     for (l, &k) in members.iter().enumerate() {
         let w = &mut work[k];
         let Parts {

@@ -252,6 +252,20 @@ impl Tape {
     /// the interpreter's dispatch and index loads are shared by the lanes.
     #[inline]
     pub fn run_lanes_in<const L: usize>(&self, regs: &mut [[f64; L]]) -> Result<(), SymbolicError> {
+        self.run_first_lanes_in::<L, L>(regs)
+    }
+
+    /// [`Tape::run_lanes_in`] over the first `W` of the `L` lanes only (`W`
+    /// at most `L`): each of them gets exactly the operations of its own
+    /// [`Tape::run_in`], as there; the lanes from `W` on are neither
+    /// computed nor written (a caller with fewer evaluations than lanes
+    /// pays no arithmetic or trigonometry for the spare ones).
+    #[inline]
+    pub fn run_first_lanes_in<const W: usize, const L: usize>(
+        &self,
+        regs: &mut [[f64; L]],
+    ) -> Result<(), SymbolicError> {
+        const { assert!(W <= L) };
         if regs.len() < self.program.n_regs {
             return Err(SymbolicError::TapeShape {
                 what: "lane scratch",
@@ -264,10 +278,10 @@ impl Tape {
                 match regs.len() {
                     $($n => {
                         if let Ok(regs) = <&mut [[f64; L]; $n]>::try_from(&mut *regs) {
-                            run_lanes_masked(&self.program.steps, &self.program.fmas, regs);
+                            run_lanes_masked::<W, $n, L>(&self.program.steps, &self.program.fmas, regs);
                         }
                     })*
-                    _ => run_lanes_checked(&self.program.steps, &self.program.fmas, regs),
+                    _ => run_lanes_checked::<W, L>(&self.program.steps, &self.program.fmas, regs),
                 }
             };
         }
@@ -721,10 +735,20 @@ fn run_checked(steps: &[Step], fmas: &[[u32; 5]], r: &mut [f64]) {
     }
 }
 
-/// [`run_masked`] over a lane register file: `N` (a power of two) lane
-/// registers of `L` values each.
+/// Writes `f(l)` into lane `l` of `to` for the first `W` lanes, leaving
+/// the others as they are (the operands are read into `f` before, so a
+/// destination that is also an operand is read first, as in [`other`]).
+#[inline(always)]
+fn write_first_lanes<const W: usize, const L: usize>(to: &mut [f64; L], f: impl Fn(usize) -> f64) {
+    for (l, v) in to.iter_mut().enumerate().take(W) {
+        *v = f(l);
+    }
+}
+
+/// [`run_masked`] over the first `W` lanes of a lane register file: `N` (a
+/// power of two) lane registers of `L` values each.
 #[inline]
-fn run_lanes_masked<const N: usize, const L: usize>(
+fn run_lanes_masked<const W: usize, const N: usize, const L: usize>(
     steps: &[Step],
     fmas: &[[u32; 5]],
     r: &mut [[f64; L]; N],
@@ -736,81 +760,101 @@ fn run_lanes_masked<const N: usize, const L: usize>(
                 for &[d, a, b, c, e] in fmas.get(start as usize..end as usize).unwrap_or(&[]) {
                     let (x, y) = (r[a as usize & m], r[b as usize & m]);
                     let (z, w) = (r[c as usize & m], r[e as usize & m]);
-                    r[d as usize & m] = std::array::from_fn(|l| x[l] * y[l] + z[l] * w[l]);
+                    write_first_lanes::<W, L>(&mut r[d as usize & m], |l| {
+                        x[l] * y[l] + z[l] * w[l]
+                    });
                 }
             }
-            Step::Other(ins) => other_lanes(ins, r, &mut |i| i as usize & m),
+            Step::Other(ins) => other_lanes::<W, L>(ins, r, &mut |i| i as usize & m),
         }
     }
 }
 
 /// [`run_lanes_masked`] with checked indices (register files of other
 /// sizes).
-fn run_lanes_checked<const L: usize>(steps: &[Step], fmas: &[[u32; 5]], r: &mut [[f64; L]]) {
+fn run_lanes_checked<const W: usize, const L: usize>(
+    steps: &[Step],
+    fmas: &[[u32; 5]],
+    r: &mut [[f64; L]],
+) {
     for step in steps {
         match *step {
             Step::Fmas(start, end) => {
                 for &[d, a, b, c, e] in fmas.get(start as usize..end as usize).unwrap_or(&[]) {
                     let (x, y) = (r[a as usize], r[b as usize]);
                     let (z, w) = (r[c as usize], r[e as usize]);
-                    r[d as usize] = std::array::from_fn(|l| x[l] * y[l] + z[l] * w[l]);
+                    write_first_lanes::<W, L>(&mut r[d as usize], |l| x[l] * y[l] + z[l] * w[l]);
                 }
             }
-            Step::Other(ins) => other_lanes(ins, r, &mut |i| i as usize),
+            Step::Other(ins) => other_lanes::<W, L>(ins, r, &mut |i| i as usize),
         }
     }
 }
 
-/// [`other`] on every lane of a lane register file: each lane's operation
-/// is the scalar one (operands read before the result is written).
+/// [`other`] on the first `W` lanes of a lane register file: each lane's
+/// operation is the scalar one (operands read before the result is
+/// written).
 #[inline]
-fn other_lanes<const L: usize>(ins: Instr, r: &mut [[f64; L]], at: &mut impl FnMut(u32) -> usize) {
-    fn unary<const L: usize>(r: &mut [[f64; L]], d: usize, a: usize, f: fn(f64) -> f64) {
+fn other_lanes<const W: usize, const L: usize>(
+    ins: Instr,
+    r: &mut [[f64; L]],
+    at: &mut impl FnMut(u32) -> usize,
+) {
+    fn unary<const W: usize, const L: usize>(
+        r: &mut [[f64; L]],
+        d: usize,
+        a: usize,
+        f: fn(f64) -> f64,
+    ) {
         let x = r[a];
-        r[d] = x.map(f);
+        write_first_lanes::<W, L>(&mut r[d], |l| f(x[l]));
     }
     match ins {
         Instr::Add(d, a, b) => {
             let (x, y) = (r[at(a)], r[at(b)]);
-            r[at(d)] = std::array::from_fn(|l| x[l] + y[l]);
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l] + y[l]);
         }
         Instr::Mul(d, a, b) => {
             let (x, y) = (r[at(a)], r[at(b)]);
-            r[at(d)] = std::array::from_fn(|l| x[l] * y[l]);
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l] * y[l]);
         }
         Instr::MulAdd(d, a, b, c) => {
             let (x, y, z) = (r[at(a)], r[at(b)], r[at(c)]);
-            r[at(d)] = std::array::from_fn(|l| x[l] * y[l] + z[l]);
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l] * y[l] + z[l]);
         }
         Instr::MulMulAdd(d, a, b, c, e) => {
             let (x, y, z, w) = (r[at(a)], r[at(b)], r[at(c)], r[at(e)]);
-            r[at(d)] = std::array::from_fn(|l| x[l] * y[l] + z[l] * w[l]);
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l] * y[l] + z[l] * w[l]);
         }
         Instr::Div(d, a, b) => {
             let (x, y) = (r[at(a)], r[at(b)]);
-            r[at(d)] = std::array::from_fn(|l| x[l] / y[l]);
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l] / y[l]);
         }
-        Instr::Square(d, a) => unary(r, at(d), at(a), |x| x * x),
+        Instr::Square(d, a) => unary::<W, L>(r, at(d), at(a), |x| x * x),
         Instr::Powi(d, a, n) => {
             let x = r[at(a)];
-            r[at(d)] = x.map(|v| v.powi(n));
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l].powi(n));
         }
         Instr::Powf(d, a, b) => {
             let (x, y) = (r[at(a)], r[at(b)]);
-            r[at(d)] = std::array::from_fn(|l| x[l].powf(y[l]));
+            write_first_lanes::<W, L>(&mut r[at(d)], |l| x[l].powf(y[l]));
         }
-        Instr::Sin(d, a) => unary(r, at(d), at(a), trig::sin),
-        Instr::Cos(d, a) => unary(r, at(d), at(a), trig::cos),
+        Instr::Sin(d, a) => unary::<W, L>(r, at(d), at(a), trig::sin),
+        Instr::Cos(d, a) => unary::<W, L>(r, at(d), at(a), trig::cos),
         Instr::SinCos(s, c, a) => {
-            let pairs = r[at(a)].map(trig::sin_cos);
-            r[at(s)] = pairs.map(|(sv, _)| sv);
-            r[at(c)] = pairs.map(|(_, cv)| cv);
+            let x = r[at(a)];
+            let mut pairs = [(0.0, 0.0); L];
+            for (pair, &v) in pairs.iter_mut().zip(&x).take(W) {
+                *pair = trig::sin_cos(v);
+            }
+            write_first_lanes::<W, L>(&mut r[at(s)], |l| pairs[l].0);
+            write_first_lanes::<W, L>(&mut r[at(c)], |l| pairs[l].1);
         }
-        Instr::Sqrt(d, a) => unary(r, at(d), at(a), f64::sqrt),
-        Instr::Exp(d, a) => unary(r, at(d), at(a), f64::exp),
-        Instr::Ln(d, a) => unary(r, at(d), at(a), f64::ln),
-        Instr::Abs(d, a) => unary(r, at(d), at(a), f64::abs),
-        Instr::Sign(d, a) => unary(r, at(d), at(a), super::expr::sign),
+        Instr::Sqrt(d, a) => unary::<W, L>(r, at(d), at(a), f64::sqrt),
+        Instr::Exp(d, a) => unary::<W, L>(r, at(d), at(a), f64::exp),
+        Instr::Ln(d, a) => unary::<W, L>(r, at(d), at(a), f64::ln),
+        Instr::Abs(d, a) => unary::<W, L>(r, at(d), at(a), f64::abs),
+        Instr::Sign(d, a) => unary::<W, L>(r, at(d), at(a), super::expr::sign),
     }
 }
 
