@@ -40,6 +40,8 @@ pub fn check_signals(scenario: &ir::Scenario) -> Vec<ModelError> {
     match CompiledReference::new(&scenario.reference) {
         Ok(reference) => {
             let (mut r, mut dr, mut ddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            // one register file for every sampled time, as in the simulator
+            let mut workspace = reference.workspace();
             // A robot's angle beyond the check's plausible range, or its
             // velocity beyond the simulator's divergence bound, is a
             // divergence: a reference that demands one is refused.
@@ -50,7 +52,7 @@ pub fn check_signals(scenario: &ir::Scenario) -> Vec<ModelError> {
                 ("acceleration", f64::INFINITY, "rad/s^2"),
             ];
             'times: for t in sample_times(&scenario.simulation, MAX_SIGNAL_SAMPLES) {
-                reference.eval(t, &mut r, &mut dr, &mut ddr);
+                reference.eval_with(&mut workspace, t, &mut r, &mut dr, &mut ddr);
                 for ((quantity, bound, unit), values) in bounds.into_iter().zip([&r, &dr, &ddr]) {
                     let bad = |v: &f64| !v.is_finite() || v.abs() > bound;
                     if let Some(k) = values.iter().position(bad) {
