@@ -1193,15 +1193,27 @@ impl simulate::ManipulatorPair for CompiledPair {
         }
     }
 
-    /// The tape run once over the lanes ([`Tape::run_lanes_in`]), the
+    /// The tape run once over the first `lanes` lanes
+    /// ([`Tape::run_first_lanes_in`]; all of them from [`LANES`] on), the
     /// outputs copied per lane as [`AbcOrder::write`] does; on failure (a
     /// work area of another program) every output is NaN.
-    fn eval_lanes_with(&self, workspace: &mut LaneWorkspace, inputs: &[Lane], out: &mut [Lane]) {
+    fn eval_lanes_with(
+        &self,
+        workspace: &mut LaneWorkspace,
+        lanes: usize,
+        inputs: &[Lane],
+        out: &mut [Lane],
+    ) {
         let regs = &mut workspace.values;
         let n = 2 * self.joints;
         let ran = regs.len() >= n && inputs.len() >= n && {
             regs[..n].copy_from_slice(&inputs[..n]);
-            self.tape.run_lanes_in(regs).is_ok()
+            match lanes {
+                ..=2 => self.tape.run_first_lanes_in::<2, LANES>(regs),
+                3 => self.tape.run_first_lanes_in::<3, LANES>(regs),
+                _ => self.tape.run_lanes_in(regs),
+            }
+            .is_ok()
         };
         if !ran {
             regs.fill([f64::NAN; LANES]);
@@ -1324,12 +1336,11 @@ impl Reference for CompiledReference {
         run_tape(&self.tape, workspace, |inputs| inputs[0] = t);
         let regs = &workspace.values;
         let outputs = self.tape.output_registers();
-        for (k, reg) in outputs.iter().enumerate().take(3 * n) {
-            let v = regs.get(*reg as usize).copied().unwrap_or(f64::NAN);
-            match k / n {
-                0 => r[k] = v,
-                1 => dr[k - n] = v,
-                _ => ddr[k - 2 * n] = v,
+        // the outputs are x_r, x_r', x_r'', n each
+        for (block, values) in [r, dr, ddr].into_iter().enumerate() {
+            let registers = outputs.get(block * n..).unwrap_or(&[]);
+            for (v, &reg) in values.iter_mut().take(n).zip(registers) {
+                *v = regs.get(reg as usize).copied().unwrap_or(f64::NAN);
             }
         }
     }
