@@ -53,9 +53,12 @@ pub const SUMMARISED_SCHEMA: &str = "syncc-report/2";
 pub const LARGE_FLEET: usize = 50;
 
 /// Everything a run found, in the form `report.json` serialises (keys in
-/// alphabetical order at every level).
+/// alphabetical order at every level). `S` is the simulation's part: a
+/// [`Comparison`]; `()` while the simulation still runs, so that the rest
+/// can be rendered beside it ([`Report::json_frame`], then
+/// [`Report::with_simulation`]).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Report {
+pub struct Report<S = Comparison> {
     /// [`SCHEMA`], or [`SUMMARISED_SCHEMA`] above [`LARGE_FLEET`] robots.
     pub schema: &'static str,
     /// The scenario's name.
@@ -78,7 +81,7 @@ pub struct Report {
     /// tracking-only controller) in the synchronised loop, in robot order.
     pub simulated_without_gains: Vec<String>,
     /// Both closed loops' metrics.
-    pub simulation: Comparison,
+    pub simulation: S,
     /// Every how many samples the trajectory file and the figure keep one.
     pub trajectory_every: usize,
     /// Whether the report folder has `trajectories.csv` (`syncc run
@@ -126,16 +129,17 @@ pub struct LmiResults {
     pub robots: Vec<RobotSolution>,
 }
 
-impl Report {
+impl<S> Report<S> {
     /// The report of a prepared scenario, its LMI results and its
-    /// simulation; `source` is the file name as the user gave it.
+    /// simulation (`()` for one still running); `source` is the file name
+    /// as the user gave it.
     pub fn new(
         prepared: &Prepared,
         source: &str,
         solutions: &[SolveResult],
-        simulation: Comparison,
+        simulation: S,
         trajectory_every: usize,
-    ) -> Report {
+    ) -> Report<S> {
         let s = &prepared.scenario;
         let problems = crate::pipeline::problem_classes(prepared);
         let network = s
@@ -210,6 +214,100 @@ impl Report {
         self.explanations = explain::explanations(verdicts, sources);
     }
 
+    /// The same report with `simulation` as its simulation's part. The
+    /// destructuring names every field, so a new field of [`Report`] must
+    /// be placed here too.
+    pub fn with_simulation<T>(self, simulation: T) -> Report<T> {
+        let Report {
+            schema,
+            scenario,
+            source,
+            robots,
+            edges,
+            network,
+            vertices,
+            lmi,
+            certified,
+            simulated_without_gains,
+            simulation: _,
+            trajectory_every,
+            trajectories_written,
+            explanations,
+        } = self;
+        Report {
+            schema,
+            scenario,
+            source,
+            robots,
+            edges,
+            network,
+            vertices,
+            lmi,
+            certified,
+            simulated_without_gains,
+            simulation,
+            trajectory_every,
+            trajectories_written,
+            explanations,
+        }
+    }
+}
+
+impl Report<()> {
+    /// `report.json` of a report of up to [`LARGE_FLEET`] robots whose
+    /// simulation still runs: everything but the simulation's part,
+    /// rendered now; [`JsonFrame::complete`] adds it. `None` for a
+    /// summarised report, whose `report.json` is built differently
+    /// ([`Report::to_json`]).
+    pub fn json_frame(&self) -> Option<JsonFrame> {
+        if self.summarised() {
+            return None;
+        }
+        // `()` is JSON's `null`: the key's place among the sorted keys is
+        // known, its value is cut out. A top-level key is the only line
+        // indented by exactly two spaces that starts with a quote (a string
+        // holds no raw newline).
+        let mut text = pretty_json(&serde_json::to_value(self).ok()?);
+        let key = "\n  \"simulation\": ";
+        let at = text.find(&format!("{key}null"))? + key.len();
+        text.replace_range(at..at + "null".len(), "");
+        Some(JsonFrame { text, at })
+    }
+}
+
+/// `report.json` without the simulation's part ([`Report::json_frame`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct JsonFrame {
+    /// The pretty-printed report with the simulation's value left out.
+    text: String,
+    /// Where the simulation's value goes in `text`.
+    at: usize,
+}
+
+impl JsonFrame {
+    /// The whole `report.json`: byte for byte [`Report::to_json`] of the
+    /// report with `simulation` as its simulation's part.
+    pub fn complete(self, simulation: &Comparison) -> String {
+        let value = serde_json::to_value(simulation).unwrap_or_default();
+        let part = serde_json::to_string_pretty(&value).unwrap_or_else(|_| "null".to_owned());
+        // Pretty-printed one level down, each of its lines but the first
+        // is indented by two more spaces.
+        let mut json = String::with_capacity(self.text.len() + part.len() + part.len() / 8);
+        json.push_str(&self.text[..self.at]);
+        let mut lines = part.split('\n');
+        if let Some(first) = lines.next() {
+            json.push_str(first);
+        }
+        for line in lines {
+            json.push_str("\n  ");
+            json.push_str(line);
+        }
+        json.push_str(&self.text[self.at..]);
+        json
+    }
+}
+
+impl Report {
     /// `report.json`: the report as pretty-printed JSON with sorted keys and
     /// a final newline; summarised ([`fleet::summarise_json`]) above
     /// [`LARGE_FLEET`] robots.

@@ -309,13 +309,22 @@ pub fn progress_bar(quiet: bool) -> Option<ProgressBar> {
     Some(bar)
 }
 
-/// The figures of a simulation: the SVG of the synchronisation error and
-/// the samples behind it (for `report.html`).
+/// The figures of a simulation: the samples behind them (for
+/// `report.html`), and the SVG of the synchronisation error, rendered when
+/// asked ([`Figures::svg`]: `syncc run` renders it beside the report).
 pub struct Figures {
-    /// `sync-error.svg`.
-    pub svg: String,
+    /// The SVG's title.
+    title: String,
     /// The kept samples, tracking-only run first.
     pub runs: Vec<simulate::Trajectory>,
+}
+
+impl Figures {
+    /// `sync-error.svg`, or why it cannot be drawn (a simulation error).
+    pub fn svg(&self) -> Result<String, pipeline::PipelineError> {
+        let runs: Vec<&simulate::Trajectory> = self.runs.iter().collect();
+        simulate::plot_svg(&runs, &self.title, 900, 600).map_err(pipeline::PipelineError::Simulate)
+    }
 }
 
 /// The most bytes of CSV text (32 MB) [`run_simulation`] keeps in memory
@@ -461,7 +470,7 @@ pub fn run_simulation(
         b.finish_and_clear();
     }
     let comparison = result?;
-    Ok((comparison, figures_of(prepared, &figures, figure)?))
+    Ok((comparison, figures_of(prepared, &figures, figure)))
 }
 
 /// Appends the synchronised run's rows, formatted apart, to the CSV.
@@ -482,24 +491,20 @@ fn figures_of(
     prepared: &Prepared,
     figures: &[super::figure::FigureSink; 2],
     figure: bool,
-) -> Result<Option<Figures>, pipeline::PipelineError> {
+) -> Option<Figures> {
     if !figure {
-        return Ok(None);
+        return None;
     }
-    let runs: Vec<&simulate::Trajectory> = [Controller::TrackingOnly, Controller::Synchronised]
+    let runs = [Controller::TrackingOnly, Controller::Synchronised]
         .iter()
         .filter_map(|c| figures.iter().find_map(|f| f.samples().get(*c)))
+        .cloned()
         .collect();
     let title = format!(
         "{}: synchronisation error |e_i - e_j|",
         prepared.scenario.name
     );
-    let svg =
-        simulate::plot_svg(&runs, &title, 900, 600).map_err(pipeline::PipelineError::Simulate)?;
-    Ok(Some(Figures {
-        svg,
-        runs: runs.into_iter().cloned().collect(),
-    }))
+    Some(Figures { title, runs })
 }
 
 /// Whether [`run_simulation`] runs the two loops side by side for a CSV
@@ -622,7 +627,7 @@ pub fn run_simulation_beside<T>(
         let synced = synced.map_err(pipeline::PipelineError::Simulate)?;
         append_rows(csv_sink.as_mut(), synced_rows)?;
         let comparison = Comparison::new(&config, tracking, synced);
-        Ok((comparison, figures_of(prepared, &figures, true)?))
+        Ok((comparison, figures_of(prepared, &figures, true)))
     })();
     Ok((simulated, then))
 }
@@ -682,7 +687,11 @@ pub fn simulate(
         request.plot.is_some(),
         request.quiet,
     );
-    let (comparison, svg) = match result {
+    let drawn = result.and_then(|(comparison, figures)| {
+        let svg = figures.as_ref().map(Figures::svg).transpose()?;
+        Ok((comparison, svg))
+    });
+    let (comparison, svg) = match drawn {
         Ok(r) => r,
         Err(error) => {
             if let Some(failure) = csv_file.as_mut().and_then(|f| f.writer().failure()) {
@@ -697,10 +706,10 @@ pub fn simulate(
             return report.fail(&e);
         }
     }
-    if let (Some(figures), Some(target)) = (svg, &plot) {
+    if let (Some(svg), Some(target)) = (svg, &plot) {
         let written = target
             .stage_file()
-            .and_then(|staging| staging.write_all_and_commit(figures.svg.as_bytes()));
+            .and_then(|staging| staging.write_all_and_commit(svg.as_bytes()));
         if let Err(e) = written {
             return report.fail(&e);
         }

@@ -8,11 +8,13 @@
 //! report and never damages a previous good one. Timings go to
 //! `timings.txt`, the one file that differs between runs of the same input.
 
-use super::output;
+use super::error::CliError;
+use super::output::{self, Figures};
 use super::stdout;
-use super::target::{FolderKind, FolderStaging, Target};
+use super::target::{FolderKind, FolderStaging, StagedWriter, Target};
 use super::{Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::time::Instant;
 use syncc::lmi;
 use syncc::pipeline::{self, Prepared, SolveResult};
@@ -127,16 +129,23 @@ pub fn run(
     // and writes them while the simulation runs. Its loops then run side by
     // side when the CSV allows (output::loops_side_by_side): the
     // tracking-only loop, which needs no gains, starts beside the solve.
+    // Then, on the same thread, it prepares the pages ([`Pages`]).
     let summarised = prepared.scenario.robots.len() > report::LARGE_FLEET;
-    // The LMI files rendered and written into the staged folder, timed.
-    let write_programs = |staged: &mut FolderStaging, programs: &[&lmi::LmiProgram]| {
-        let rendering = Instant::now();
-        let files: Vec<(String, Vec<u8>)> = report::program_files(programs)
-            .into_iter()
-            .map(|f| (f.name, f.contents))
-            .collect();
-        (staged.write_all(&files, Vec::new()), rendering.elapsed())
-    };
+    let beside_simulation =
+        |staged: &mut FolderStaging, programs: &[&lmi::LmiProgram], solutions: &[SolveResult]| {
+            let rendering = Instant::now();
+            let files: Vec<(String, Vec<u8>)> = report::program_files(programs)
+                .into_iter()
+                .map(|f| (f.name, f.contents))
+                .collect();
+            let written = (staged.write_all(&files, Vec::new()), rendering.elapsed());
+            (
+                written,
+                Pages::prepare(
+                    staged, prepared, request, report, solutions, every, write_csv,
+                ),
+            )
+        };
     let solved = std::sync::OnceLock::new();
     let (simulated, early) = if !summarised
         && output::loops_side_by_side(prepared, every, write_csv)
@@ -152,7 +161,8 @@ pub fn run(
                     let solutions = solved.get_or_init(|| solve_stage(&mut timings));
                     let solutions = solutions.as_ref().map_err(|code| *code)?;
                     let programs = programs_of(solutions);
-                    let early = scope.spawn(move || write_programs(staged, &programs));
+                    let early =
+                        scope.spawn(move || beside_simulation(staged, &programs, solutions));
                     let gains = pipeline::gains_or_zero(prepared, solutions);
                     Ok((gains, (early, Instant::now())))
                 },
@@ -186,8 +196,8 @@ pub fn run(
         let started = Instant::now();
         let (staged, programs_ref) = (&mut staging, &programs);
         let (simulated, early) = std::thread::scope(|scope| {
-            let early =
-                (!summarised).then(|| scope.spawn(move || write_programs(staged, programs_ref)));
+            let early = (!summarised)
+                .then(|| scope.spawn(move || beside_simulation(staged, programs_ref, solutions)));
             let simulated = output::run_simulation(
                 prepared,
                 &gains,
@@ -209,7 +219,6 @@ pub fn run(
             message: "the solve did not run".to_owned(),
         });
     };
-    let programs = programs_of(solutions);
     let (comparison, figures) = match simulated {
         Ok((c, figures)) => (c, figures),
         Err(error) => {
@@ -220,42 +229,62 @@ pub fn run(
             return EXIT_SIMULATION;
         }
     };
-    if let Some((written, elapsed)) = early {
-        if let Err(e) = written {
-            return report.fail(&e);
+    // The figure cannot be drawn: a simulation error, as the simulation's
+    // own (the CSV's write error first).
+    let csv_failure = csv.as_ref().and_then(StagedWriter::failure);
+    let figure_failed = |error: &pipeline::PipelineError| match &csv_failure {
+        Some(failure) => report.fail(failure),
+        None => {
+            report.print([error]);
+            EXIT_SIMULATION
         }
-        // on its own thread, inside the simulation's wall time above
-        timings.push(("lmi files (beside)", elapsed));
-    }
-
-    let started = Instant::now();
-    let mut run_report = report::Report::new(prepared, file, solutions, comparison, every);
-    run_report.trajectories_written = write_csv;
-    run_report.explain(&pipeline::verdicts(prepared, solutions), report.sources);
-    let (svg, runs) = figures.map_or_else(Default::default, |f| (f.svg, f.runs));
-    let runs: Vec<&syncc::simulate::Trajectory> = runs.iter().collect();
-    let rendered = if summarised {
-        report::text_files(&run_report, &programs, &runs)
-    } else {
-        report::page_files(&run_report, &runs)
     };
-    let mut files: Vec<(String, Vec<u8>)> =
-        rendered.into_iter().map(|f| (f.name, f.contents)).collect();
-    files.push(("sync-error.svg".to_owned(), svg.into_bytes()));
-    timings.push(("report render", started.elapsed()));
-    files.push((
-        "timings.txt".to_owned(),
-        timings_text(&timings).into_bytes(),
-    ));
-
-    if run_report.summarised() {
-        staging.set_schema(report::SUMMARISED_SCHEMA);
-    }
-    // The CSV is completed (flushed, fsynced) with the other files.
-    let written = staging
-        .write_all(&files, csv.into_iter().collect())
-        .and_then(|()| staging.commit());
-    if let Err(e) = written {
+    let run_report = match early {
+        Some(((lmi_written, elapsed), pages)) => {
+            // on its own thread, inside the simulation's wall time above
+            timings.push(("lmi files (beside)", elapsed));
+            let (run_report, svg, written) =
+                pages.write(comparison, figures.as_ref(), csv, &mut timings);
+            if let Err(error) = svg {
+                return figure_failed(&error);
+            }
+            if let Err(e) = lmi_written {
+                return report.fail(&e);
+            }
+            if let Err(e) = written {
+                return report.fail(&e);
+            }
+            run_report
+        }
+        None => {
+            let svg = match figures.as_ref().map(Figures::svg).transpose() {
+                Ok(svg) => svg.unwrap_or_default(),
+                Err(error) => return figure_failed(&error),
+            };
+            let started = Instant::now();
+            let mut run_report = report::Report::new(prepared, file, solutions, comparison, every);
+            run_report.trajectories_written = write_csv;
+            run_report.explain(&pipeline::verdicts(prepared, solutions), report.sources);
+            let runs: Vec<&syncc::simulate::Trajectory> =
+                figures.iter().flat_map(|f| &f.runs).collect();
+            let rendered = report::text_files(&run_report, &programs_of(solutions), &runs);
+            let mut files: Vec<(String, Vec<u8>)> =
+                rendered.into_iter().map(|f| (f.name, f.contents)).collect();
+            files.push(("sync-error.svg".to_owned(), svg.into_bytes()));
+            timings.push(("report render", started.elapsed()));
+            files.push((
+                "timings.txt".to_owned(),
+                timings_text(&timings).into_bytes(),
+            ));
+            staging.set_schema(report::SUMMARISED_SCHEMA);
+            // The CSV is completed (flushed, fsynced) with the other files.
+            if let Err(e) = staging.write_all(&files, csv.into_iter().collect()) {
+                return report.fail(&e);
+            }
+            run_report
+        }
+    };
+    if let Err(e) = staging.commit() {
         return report.fail(&e);
     }
     let certified = run_report.certified;
@@ -310,6 +339,142 @@ pub fn run(
     super::leave_to_exit(run_report);
     super::leave_to_exit(solved);
     code
+}
+
+/// The pages of a report of up to [`report::LARGE_FLEET`] robots, prepared
+/// on the thread beside the simulation once the LMI files are written: the
+/// report but its simulation, `report.json` but the simulation's part, and
+/// the files, created in the staging folder, that the simulation's end
+/// fills ([`Pages::write`]).
+struct Pages {
+    report: report::Report<()>,
+    json: Option<report::JsonFrame>,
+    files: Result<PageFiles, CliError>,
+}
+
+/// The files [`Pages::write`] fills, created empty beforehand.
+struct PageFiles {
+    markdown: StagedWriter,
+    html: StagedWriter,
+    json: StagedWriter,
+    svg: StagedWriter,
+    timings: StagedWriter,
+}
+
+impl Pages {
+    /// The report of the run but its simulation, its `report.json` frame,
+    /// and the page files created in `staged`.
+    fn prepare(
+        staged: &mut FolderStaging,
+        prepared: &Prepared,
+        request: &RunRequest<'_>,
+        report: &Report,
+        solutions: &[SolveResult],
+        every: usize,
+        write_csv: bool,
+    ) -> Pages {
+        let mut draft = report::Report::new(prepared, request.file, solutions, (), every);
+        draft.trajectories_written = write_csv;
+        draft.explain(&pipeline::verdicts(prepared, solutions), report.sources);
+        // Every file of the folder is created now: the marker is written
+        // beside the simulation too.
+        let files = (|| {
+            let files = PageFiles {
+                markdown: staged.create("report.md")?,
+                html: staged.create("report.html")?,
+                json: staged.create("report.json")?,
+                svg: staged.create("sync-error.svg")?,
+                timings: staged.create("timings.txt")?,
+            };
+            staged.seal()?;
+            Ok(files)
+        })();
+        Pages {
+            json: draft.json_frame(),
+            report: draft,
+            files,
+        }
+    }
+
+    /// Renders the pages once the simulation is done and writes each file
+    /// as soon as it is rendered: `report.html` and `report.md` on one core
+    /// beside `sync-error.svg` and `report.json` (its frame completed) on
+    /// the other (about 8.6 M and 9.8 M instructions on the paper), each file written and `fsync`ed on a thread of its own
+    /// so that the disk's waits overlap the rendering, the streamed CSV's
+    /// `fsync` from the start, `timings.txt` (with `report render`) last.
+    /// Returns the whole report, the figure's outcome (an error is the
+    /// simulation's) and the files' (the first error in the order CSV,
+    /// `report.md`, `report.html`, `report.json`, `sync-error.svg`,
+    /// `timings.txt`; the error of creating the files before them).
+    fn write(
+        self,
+        comparison: syncc::simulate::Comparison,
+        figures: Option<&Figures>,
+        csv: Option<StagedWriter>,
+        timings: &mut Vec<(&str, std::time::Duration)>,
+    ) -> (
+        report::Report,
+        Result<(), pipeline::PipelineError>,
+        Result<(), CliError>,
+    ) {
+        let Pages {
+            report: draft,
+            json: frame,
+            files,
+        } = self;
+        let (files, created) = match files {
+            Ok(f) => (Some(f), Ok(())),
+            Err(e) => (None, Err(e)),
+        };
+        let [markdown, html, json, svg, timings_file] = match files {
+            Some(f) => [f.markdown, f.html, f.json, f.svg, f.timings].map(Some),
+            None => [None, None, None, None, None],
+        };
+        let runs: Vec<&syncc::simulate::Trajectory> =
+            figures.iter().flat_map(|f| &f.runs).collect();
+        std::thread::scope(|syncs| {
+            // Writes a rendered file and completes it on a thread of its own.
+            let write = |file: Option<StagedWriter>, contents: String| {
+                file.map(|mut file| {
+                    syncs.spawn(move || {
+                        // A write error is kept in the writer and returned
+                        // by `finish`.
+                        let _ = file.write_all(contents.as_bytes());
+                        file.finish()
+                    })
+                })
+            };
+            let csv = csv.map(|mut csv| syncs.spawn(move || csv.finish()));
+            let started = Instant::now();
+            let run_report = draft.with_simulation(comparison);
+            let ((html, markdown), (drawn, (svg, json))) = rayon::join(
+                || {
+                    let html = write(html, report::html(&run_report, &runs));
+                    (html, write(markdown, report::markdown(&run_report)))
+                },
+                || {
+                    let drawn = figures.map(Figures::svg).transpose();
+                    let (drawn, svg) = match drawn {
+                        Ok(drawn) => (Ok(()), write(svg, drawn.unwrap_or_default())),
+                        Err(e) => (Err(e), None),
+                    };
+                    let text = match frame {
+                        Some(frame) => frame.complete(&run_report.simulation),
+                        None => run_report.to_json(),
+                    };
+                    (drawn, (svg, write(json, text)))
+                },
+            );
+            timings.push(("report render", started.elapsed()));
+            let timings_file = write(timings_file, timings_text(timings));
+            let written = [csv, markdown, html, json, svg, timings_file]
+                .into_iter()
+                .flatten()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .fold(created, Result::and);
+            (run_report, drawn, written)
+        })
+    }
 }
 
 /// The programs of the robots whose LMIs were built, in robot order.

@@ -313,6 +313,7 @@ impl Target {
             files: Vec::new(),
             committed: false,
             schema: None,
+            sealed: false,
         };
         // A file system without `flock` leaves it unlocked: then no other
         // run takes it for stale either (see `is_stale`).
@@ -620,7 +621,7 @@ impl StagedWriter {
     }
 
     /// Flushes and `fsync`s; the first error met, if any.
-    fn finish(&mut self) -> Result<(), CliError> {
+    pub fn finish(&mut self) -> Result<(), CliError> {
         if self.error.is_none() {
             if let Err(e) = self
                 .out
@@ -680,6 +681,8 @@ pub struct FolderStaging {
     committed: bool,
     /// The marker's schema when it is not the kind's (a summarised report).
     schema: Option<&'static str>,
+    /// Whether the marker is written ([`FolderStaging::seal`]).
+    sealed: bool,
 }
 
 impl FolderStaging {
@@ -687,6 +690,11 @@ impl FolderStaging {
     /// back to [`FolderStaging::finish`].
     pub fn create(&mut self, name: &str) -> Result<StagedWriter, CliError> {
         let shown = Path::new(&self.target.shown).join(name);
+        if self.sealed {
+            return Err(CliError::Internal {
+                message: format!("`{}` created after its folder's marker", shown.display()),
+            });
+        }
         if let Some(folder) = Path::new(name)
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -755,7 +763,30 @@ impl FolderStaging {
         results.into_iter().collect()
     }
 
-    /// Writes the marker and replaces the target by the staged folder.
+    /// Writes the marker, listing every file created so far, and `fsync`s
+    /// it now (once the last file is created, while the files are still
+    /// being written), so that [`FolderStaging::commit`] is left with the
+    /// swap; no file can be created afterwards.
+    pub fn seal(&mut self) -> Result<(), CliError> {
+        if self.sealed {
+            return Ok(());
+        }
+        self.files.sort();
+        let mut manifest = format!("{}\n", self.schema.unwrap_or(self.kind.schema()));
+        for name in &self.files {
+            manifest.push_str(name);
+            manifest.push('\n');
+        }
+        self.marker
+            .write_all(manifest.as_bytes())
+            .and_then(|()| self.marker.sync_all())
+            .map_err(|e| self.target.write_error(&e))?;
+        self.sealed = true;
+        Ok(())
+    }
+
+    /// Writes the marker (unless [`FolderStaging::seal`]ed) and replaces the
+    /// target by the staged folder.
     pub fn commit(mut self) -> Result<(), CliError> {
         self.commit_with(sys::exchange)
     }
@@ -766,16 +797,7 @@ impl FolderStaging {
     ) -> Result<(), CliError> {
         let target = self.target.clone();
         let error = |e: &io::Error| target.write_error(e);
-        self.files.sort();
-        let mut manifest = format!("{}\n", self.schema.unwrap_or(self.kind.schema()));
-        for name in &self.files {
-            manifest.push_str(name);
-            manifest.push('\n');
-        }
-        self.marker
-            .write_all(manifest.as_bytes())
-            .and_then(|()| self.marker.sync_all())
-            .map_err(|e| error(&e))?;
+        self.seal()?;
         sync_dir(&self.dir);
         let _lock = target.lock_parent()?;
         match target.folder_state(self.kind)? {
