@@ -11,7 +11,7 @@
 use super::error::CliError;
 use super::output::{self, Figures};
 use super::stdout;
-use super::target::{FolderKind, FolderStaging, StagedWriter, Target};
+use super::target::{Completions, FolderKind, FolderStaging, StagedWriter, Target};
 use super::{Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -138,7 +138,9 @@ pub fn run(
                 .into_iter()
                 .map(|f| (f.name, f.contents))
                 .collect();
-            let written = (staged.write_all(&files, Vec::new()), rendering.elapsed());
+            // Their fsyncs go on beside the rest; they are waited for
+            // before the swap.
+            let written = (staged.write_beside(&files, Vec::new()), rendering.elapsed());
             (
                 written,
                 Pages::prepare(
@@ -248,7 +250,7 @@ pub fn run(
             if let Err(error) = svg {
                 return figure_failed(&error);
             }
-            if let Err(e) = lmi_written {
+            if let Err(e) = lmi_written.and_then(Completions::wait) {
                 return report.fail(&e);
             }
             if let Err(e) = written {

@@ -668,8 +668,72 @@ impl Write for StagedWriter {
     }
 }
 
-/// The most files [`FolderStaging::write_all`] completes at once.
+/// The most files [`FolderStaging::write_beside`] completes at once.
 const PARALLEL_SYNCS: usize = 8;
+
+/// Files being completed (flushed, `fsync`ed) while their writer goes on
+/// ([`FolderStaging::write_beside`]); [`Completions::wait`] waits for them.
+pub struct Completions(Vec<Batch>);
+
+/// Some of the files of [`Completions`], completed one after the other on a
+/// thread of their own, or already completed on the caller's thread (when
+/// no thread can be had).
+enum Batch {
+    Running(std::thread::JoinHandle<Vec<Result<(), CliError>>>),
+    Done(Vec<Result<(), CliError>>),
+}
+
+impl Completions {
+    /// Starts completing `writers` on up to [`PARALLEL_SYNCS`] threads.
+    fn start(mut writers: Vec<StagedWriter>) -> Completions {
+        let per_thread = writers.len().div_ceil(PARALLEL_SYNCS).max(1);
+        let mut batches = Vec::new();
+        while !writers.is_empty() {
+            let rest = writers.split_off(per_thread.min(writers.len()));
+            batches.push(Batch::start(std::mem::replace(&mut writers, rest)));
+        }
+        Completions(batches)
+    }
+
+    /// Waits for every file; the first error in the files' order.
+    pub fn wait(self) -> Result<(), CliError> {
+        let results: Vec<Result<(), CliError>> = self
+            .0
+            .into_iter()
+            .flat_map(|batch| match batch {
+                Batch::Running(handle) => handle
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+                Batch::Done(results) => results,
+            })
+            .collect();
+        results.into_iter().collect()
+    }
+}
+
+impl Batch {
+    /// Completes `files` on a new thread, or here where none can be had.
+    fn start(files: Vec<StagedWriter>) -> Batch {
+        // The files go to the thread once it runs, so that a failed spawn
+        // leaves them here.
+        let (send, receive) = std::sync::mpsc::sync_channel::<Vec<StagedWriter>>(1);
+        let spawned = std::thread::Builder::new()
+            .name("syncc-fsync".to_owned())
+            .spawn(move || receive.recv().map(finish_each).unwrap_or_default());
+        match spawned {
+            Ok(handle) => match send.send(files) {
+                Ok(()) => Batch::Running(handle),
+                Err(std::sync::mpsc::SendError(files)) => Batch::Done(finish_each(files)),
+            },
+            Err(_) => Batch::Done(finish_each(files)),
+        }
+    }
+}
+
+/// Completes each file, in order.
+fn finish_each(mut files: Vec<StagedWriter>) -> Vec<Result<(), CliError>> {
+    files.iter_mut().map(StagedWriter::finish).collect()
+}
 
 /// A folder being staged beside its target; removed unless committed.
 pub struct FolderStaging {
@@ -726,15 +790,26 @@ impl FolderStaging {
 
     /// Writes whole files into the staging folder, then completes them and
     /// `streamed` (files from [`FolderStaging::create`] written to the
-    /// end) together: each is flushed and `fsync`ed on a thread of its own
-    /// (at most [`PARALLEL_SYNCS`] at once), so that waiting for the disk
-    /// overlaps instead of queueing one file after the other. The first
-    /// error in the order `streamed`, then `files`, is returned.
+    /// end) together ([`FolderStaging::write_beside`], waited for). The
+    /// first error in the order `streamed`, then `files`, is returned.
     pub fn write_all(
         &mut self,
         files: &[(String, Vec<u8>)],
         streamed: Vec<StagedWriter>,
     ) -> Result<(), CliError> {
+        self.write_beside(files, streamed)?.wait()
+    }
+
+    /// Writes whole files into the staging folder and starts completing
+    /// them and `streamed` while the caller goes on: each is flushed and
+    /// `fsync`ed on a thread of its own (at most [`PARALLEL_SYNCS`] at
+    /// once), so that waiting for the disk overlaps instead of queueing one
+    /// file after the other.
+    pub fn write_beside(
+        &mut self,
+        files: &[(String, Vec<u8>)],
+        streamed: Vec<StagedWriter>,
+    ) -> Result<Completions, CliError> {
         let mut writers = streamed;
         for (name, contents) in files {
             let mut file = self.create(name)?;
@@ -742,31 +817,14 @@ impl FolderStaging {
             let _ = file.write_all(contents);
             writers.push(file);
         }
-        let per_thread = writers.len().div_ceil(PARALLEL_SYNCS).max(1);
-        let results: Vec<Result<(), CliError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = writers
-                .chunks_mut(per_thread)
-                .map(|chunk| {
-                    scope.spawn(move || {
-                        chunk
-                            .iter_mut()
-                            .map(StagedWriter::finish)
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect()
-        });
-        results.into_iter().collect()
+        Ok(Completions::start(writers))
     }
 
     /// Writes the marker, listing every file created so far, and `fsync`s
-    /// it now (once the last file is created, while the files are still
-    /// being written), so that [`FolderStaging::commit`] is left with the
-    /// swap; no file can be created afterwards.
+    /// it and the staging folder (its entries are complete) now, once the
+    /// last file is created while the files are still being written, so
+    /// that [`FolderStaging::commit`] is left with the swap; no file can be
+    /// created afterwards.
     pub fn seal(&mut self) -> Result<(), CliError> {
         if self.sealed {
             return Ok(());
@@ -781,6 +839,7 @@ impl FolderStaging {
             .write_all(manifest.as_bytes())
             .and_then(|()| self.marker.sync_all())
             .map_err(|e| self.target.write_error(&e))?;
+        sync_dir(&self.dir);
         self.sealed = true;
         Ok(())
     }
@@ -798,7 +857,6 @@ impl FolderStaging {
         let target = self.target.clone();
         let error = |e: &io::Error| target.write_error(e);
         self.seal()?;
-        sync_dir(&self.dir);
         let _lock = target.lock_parent()?;
         match target.folder_state(self.kind)? {
             FolderState::Absent => fs::rename(&self.dir, &target.path).map_err(|e| error(&e))?,
