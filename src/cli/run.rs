@@ -14,7 +14,6 @@ use super::stdout;
 use super::target::{Completions, FolderKind, FolderStaging, StagedWriter, Target};
 use super::{Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::time::Instant;
 use syncc::lmi;
 use syncc::pipeline::{self, Prepared, SolveResult};
@@ -434,48 +433,39 @@ impl Pages {
         };
         let runs: Vec<&syncc::simulate::Trajectory> =
             figures.iter().flat_map(|f| &f.runs).collect();
-        std::thread::scope(|syncs| {
-            // Writes a rendered file and completes it on a thread of its own.
-            let write = |file: Option<StagedWriter>, contents: String| {
-                file.map(|mut file| {
-                    syncs.spawn(move || {
-                        // A write error is kept in the writer and returned
-                        // by `finish`.
-                        let _ = file.write_all(contents.as_bytes());
-                        file.finish()
-                    })
-                })
-            };
-            let csv = csv.map(|mut csv| syncs.spawn(move || csv.finish()));
-            let started = Instant::now();
-            let run_report = draft.with_simulation(comparison);
-            let ((html, markdown), (drawn, (svg, json))) = rayon::join(
-                || {
-                    let html = write(html, report::html(&run_report, &runs));
-                    (html, write(markdown, report::markdown(&run_report)))
-                },
-                || {
-                    let drawn = figures.map(Figures::svg).transpose();
-                    let (drawn, svg) = match drawn {
-                        Ok(drawn) => (Ok(()), write(svg, drawn.unwrap_or_default())),
-                        Err(e) => (Err(e), None),
-                    };
-                    let text = match frame {
-                        Some(frame) => frame.complete(&run_report.simulation),
-                        None => run_report.to_json(),
-                    };
-                    (drawn, (svg, write(json, text)))
-                },
-            );
-            timings.push(("report render", started.elapsed()));
-            let timings_file = write(timings_file, timings_text(timings));
-            let written = [csv, markdown, html, json, svg, timings_file]
-                .into_iter()
-                .flatten()
-                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .fold(created, Result::and);
-            (run_report, drawn, written)
-        })
+        // Writes a rendered file and completes it on a thread of its own.
+        let write = |file: Option<StagedWriter>, contents: String| {
+            file.map(|file| file.write_beside(contents.into_bytes()))
+        };
+        let csv = csv.map(|csv| csv.write_beside(Vec::new()));
+        let started = Instant::now();
+        let run_report = draft.with_simulation(comparison);
+        let ((html, markdown), (drawn, (svg, json))) = rayon::join(
+            || {
+                let html = write(html, report::html(&run_report, &runs));
+                (html, write(markdown, report::markdown(&run_report)))
+            },
+            || {
+                let drawn = figures.map(Figures::svg).transpose();
+                let (drawn, svg) = match drawn {
+                    Ok(drawn) => (Ok(()), write(svg, drawn.unwrap_or_default())),
+                    Err(e) => (Err(e), None),
+                };
+                let text = match frame {
+                    Some(frame) => frame.complete(&run_report.simulation),
+                    None => run_report.to_json(),
+                };
+                (drawn, (svg, write(json, text)))
+            },
+        );
+        timings.push(("report render", started.elapsed()));
+        let timings_file = write(timings_file, timings_text(timings));
+        let written = [csv, markdown, html, json, svg, timings_file]
+            .into_iter()
+            .flatten()
+            .map(Completions::wait)
+            .fold(created, Result::and);
+        (run_report, drawn, written)
     }
 }
 

@@ -620,8 +620,18 @@ impl StagedWriter {
         self.error.as_ref().map(|e| CliError::write(&self.path, e))
     }
 
+    /// Writes `contents` to the end and completes the file (flush,
+    /// `fsync`) on a thread of its own while the caller goes on.
+    pub fn write_beside(mut self, contents: Vec<u8>) -> Completions {
+        Completions(vec![Batch::start(Box::new(move || {
+            // A write error is kept in the writer and returned by `finish`.
+            let _ = self.write_all(&contents);
+            vec![self.finish()]
+        }))])
+    }
+
     /// Flushes and `fsync`s; the first error met, if any.
-    pub fn finish(&mut self) -> Result<(), CliError> {
+    fn finish(&mut self) -> Result<(), CliError> {
         if self.error.is_none() {
             if let Err(e) = self
                 .out
@@ -683,6 +693,9 @@ enum Batch {
     Done(Vec<Result<(), CliError>>),
 }
 
+/// What a [`Batch`] does: complete its files, each one's outcome in order.
+type BatchJob = Box<dyn FnOnce() -> Vec<Result<(), CliError>> + Send>;
+
 impl Completions {
     /// Starts completing `writers` on up to [`PARALLEL_SYNCS`] threads.
     fn start(mut writers: Vec<StagedWriter>) -> Completions {
@@ -690,7 +703,10 @@ impl Completions {
         let mut batches = Vec::new();
         while !writers.is_empty() {
             let rest = writers.split_off(per_thread.min(writers.len()));
-            batches.push(Batch::start(std::mem::replace(&mut writers, rest)));
+            let mut files = std::mem::replace(&mut writers, rest);
+            batches.push(Batch::start(Box::new(move || {
+                files.iter_mut().map(StagedWriter::finish).collect()
+            })));
         }
         Completions(batches)
     }
@@ -712,27 +728,22 @@ impl Completions {
 }
 
 impl Batch {
-    /// Completes `files` on a new thread, or here where none can be had.
-    fn start(files: Vec<StagedWriter>) -> Batch {
-        // The files go to the thread once it runs, so that a failed spawn
-        // leaves them here.
-        let (send, receive) = std::sync::mpsc::sync_channel::<Vec<StagedWriter>>(1);
+    /// Runs `job` on a new thread, or here where none can be had.
+    fn start(job: BatchJob) -> Batch {
+        // The job goes to the thread once it runs, so that a failed spawn
+        // leaves it here.
+        let (send, receive) = std::sync::mpsc::sync_channel::<BatchJob>(1);
         let spawned = std::thread::Builder::new()
             .name("syncc-fsync".to_owned())
-            .spawn(move || receive.recv().map(finish_each).unwrap_or_default());
+            .spawn(move || receive.recv().map(|job| job()).unwrap_or_default());
         match spawned {
-            Ok(handle) => match send.send(files) {
+            Ok(handle) => match send.send(job) {
                 Ok(()) => Batch::Running(handle),
-                Err(std::sync::mpsc::SendError(files)) => Batch::Done(finish_each(files)),
+                Err(std::sync::mpsc::SendError(job)) => Batch::Done(job()),
             },
-            Err(_) => Batch::Done(finish_each(files)),
+            Err(_) => Batch::Done(job()),
         }
     }
-}
-
-/// Completes each file, in order.
-fn finish_each(mut files: Vec<StagedWriter>) -> Vec<Result<(), CliError>> {
-    files.iter_mut().map(StagedWriter::finish).collect()
 }
 
 /// A folder being staged beside its target; removed unless committed.
@@ -1063,6 +1074,44 @@ mod tests {
         assert_eq!(text(&report.join("report.md")), "new");
         assert_eq!(text(&report.join(MARKER)), "syncc-report/1\nreport.md\n");
         assert_eq!(names(&dir), ["report/"]);
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn files_completed_beside_are_in_the_committed_report() {
+        let dir = scratch("beside");
+        let report = dir.join("report");
+        let target = Target::folder(&report.to_string_lossy(), FolderKind::Report)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mut staging = target.stage_folder().unwrap_or_else(|e| panic!("{e}"));
+        let streamed = staging
+            .create("trajectories.csv")
+            .unwrap_or_else(|e| panic!("{e}"));
+        let page = staging
+            .create("report.md")
+            .unwrap_or_else(|e| panic!("{e}"));
+        let files = [("lmi.txt".to_owned(), b"lmi".to_vec())];
+        let lmi = staging
+            .write_beside(&files, Vec::new())
+            .unwrap_or_else(|e| panic!("{e}"));
+        staging.seal().unwrap_or_else(|e| panic!("{e}"));
+        assert!(staging.create("late.txt").is_err());
+        let written = [
+            lmi,
+            page.write_beside(b"page".to_vec()),
+            streamed.write_beside(b"t,x".to_vec()),
+        ]
+        .into_iter()
+        .try_for_each(Completions::wait);
+        written.unwrap_or_else(|e| panic!("{e}"));
+        staging.commit().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(text(&report.join("report.md")), "page");
+        assert_eq!(text(&report.join("lmi.txt")), "lmi");
+        assert_eq!(text(&report.join("trajectories.csv")), "t,x");
+        assert_eq!(
+            text(&report.join(MARKER)),
+            "syncc-report/1\nlmi.txt\nreport.md\ntrajectories.csv\n"
+        );
         let _ = fs::remove_dir_all(dir);
     }
 
