@@ -8,9 +8,10 @@
 //! report and never damages a previous good one. Timings go to
 //! `timings.txt`, the one file that differs between runs of the same input.
 
-use super::output;
+use super::error::CliError;
+use super::output::{self, Figures};
 use super::stdout;
-use super::target::{FolderKind, FolderStaging, Target};
+use super::target::{Completions, FolderKind, FolderStaging, StagedWriter, Target};
 use super::{Report, EXIT_LMI, EXIT_SIMULATION};
 use std::fmt::Write as _;
 use std::thread::ScopedJoinHandle;
@@ -196,16 +197,35 @@ fn run_staged(
         verdicts(&solutions);
         Ok(solutions)
     };
-    // The LMI files rendered and written into the staged folder, timed.
-    let write_programs = |staged: &mut FolderStaging, programs: &[&lmi::LmiProgram]| {
+    // The LMI files rendered and written into the staged folder, timed;
+    // then, on the same thread, with `sample` the conservatism figure (the
+    // report's alone: the loops need only the gains), and the pages
+    // prepared ([`Pages`]).
+    let beside_simulation = |staged: &mut FolderStaging,
+                             programs: &[&lmi::LmiProgram],
+                             solutions: &[SolveResult],
+                             sample: bool| {
         let rendering = Instant::now();
         let files: Vec<(String, Vec<u8>)> = report::program_files(programs)
             .into_iter()
             .map(|f| (f.name, f.contents))
             .collect();
-        (staged.write_all(&files, Vec::new()), rendering.elapsed())
+        // Their fsyncs go on beside the rest; they are waited for before
+        // the swap.
+        let written = (staged.write_beside(&files, Vec::new()), rendering.elapsed());
+        let sampled = sample.then(|| {
+            let started = Instant::now();
+            let mut sampled = solutions.to_vec();
+            pipeline::conservatism_samples(prepared, solutions).apply(&mut sampled);
+            (sampled, started.elapsed())
+        });
+        let reported = sampled.as_ref().map_or(solutions, |(s, _)| s.as_slice());
+        let pages = Pages::prepare(
+            staged, prepared, request, report, reported, every, write_csv,
+        );
+        (written, pages, sampled.map(|(_, elapsed)| elapsed))
     };
-    let mut solved = std::sync::OnceLock::new();
+    let solved = std::sync::OnceLock::new();
     let (simulated, early) = if beside {
         let staged = &mut staging;
         let beside = std::thread::scope(|scope| {
@@ -217,43 +237,32 @@ fn run_staged(
                 || {
                     let solutions = solved.get_or_init(|| solve_stage(&mut timings, false));
                     let solutions = solutions.as_ref().map_err(|code| *code)?;
-                    // The conservatism figure is the report's alone: it is
-                    // sampled beside the synchronised loop, which needs
-                    // only the gains.
-                    let sampling = scope.spawn(move || {
-                        let started = Instant::now();
-                        let samples = pipeline::conservatism_samples(prepared, solutions);
-                        (samples, started.elapsed())
-                    });
                     let programs = programs_of(solutions);
-                    let early = scope.spawn(move || write_programs(staged, &programs));
+                    let early =
+                        scope.spawn(move || beside_simulation(staged, &programs, solutions, true));
                     let gains = pipeline::gains_or_zero(prepared, solutions);
-                    Ok((gains, (early, sampling, Instant::now())))
+                    Ok((gains, (early, Instant::now())))
                 },
             );
-            // A panic of either thread is the process's internal error, as
-            // it would be on this thread.
-            simulated.map(|(simulated, (early, sampling, started))| {
+            // A panic of that thread is the process's internal error, as it
+            // would be on this thread.
+            simulated.map(|(simulated, (early, started))| {
                 let early = early
                     .join()
                     .unwrap_or_else(|p| std::panic::resume_unwind(p));
-                let sampling = sampling
-                    .join()
-                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
-                (simulated, early, sampling, started)
+                (simulated, early, started)
             })
         });
         match beside {
-            Ok((simulated, early, (samples, sampled_in), started)) => {
+            Ok((simulated, (written, pages, sampled_in), started)) => {
                 // From the gains on (the tracking-only loop began beside the
                 // solve).
                 timings.push(("simulate", started.elapsed()));
-                // on its own thread, inside the simulation's wall time above
-                timings.push(("conservatism sampling", sampled_in));
-                if let Some(Ok(solutions)) = solved.get_mut() {
-                    samples.apply(solutions);
+                // on the thread beside, inside the simulation's wall time
+                if let Some(sampled_in) = sampled_in {
+                    timings.push(("conservatism sampling", sampled_in));
                 }
-                (simulated, Some(early))
+                (simulated, Some((written, pages)))
             }
             Err(code) => return code,
         }
@@ -270,8 +279,9 @@ fn run_staged(
         let started = Instant::now();
         let (staged, programs_ref) = (&mut staging, &programs);
         let (simulated, early) = std::thread::scope(|scope| {
-            let early =
-                (!summarised).then(|| scope.spawn(move || write_programs(staged, programs_ref)));
+            let early = (!summarised).then(|| {
+                scope.spawn(move || beside_simulation(staged, programs_ref, solutions, false))
+            });
             let simulated = output::run_simulation(
                 prepared,
                 &gains,
@@ -282,7 +292,11 @@ fn run_staged(
             );
             // A panic of the renderer is the process's internal error, as it
             // would be on this thread.
-            let early = early.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            let early = early.map(|h| {
+                // sampled with the solve on this path
+                let (written, pages, _) = h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                (written, pages)
+            });
             (simulated, early)
         });
         timings.push(("simulate", started.elapsed()));
@@ -293,7 +307,6 @@ fn run_staged(
             message: "the solve did not run".to_owned(),
         });
     };
-    let programs = programs_of(solutions);
     let (comparison, figures) = match simulated {
         Ok((c, figures)) => (c, figures),
         Err(error) => {
@@ -304,42 +317,62 @@ fn run_staged(
             return EXIT_SIMULATION;
         }
     };
-    if let Some((written, elapsed)) = early {
-        if let Err(e) = written {
-            return report.fail(&e);
+    // The figure cannot be drawn: a simulation error, as the simulation's
+    // own (the CSV's write error first).
+    let csv_failure = csv.as_ref().and_then(StagedWriter::failure);
+    let figure_failed = |error: &pipeline::PipelineError| match &csv_failure {
+        Some(failure) => report.fail(failure),
+        None => {
+            report.print([error]);
+            EXIT_SIMULATION
         }
-        // on its own thread, inside the simulation's wall time above
-        timings.push(("lmi files (beside)", elapsed));
-    }
-
-    let started = Instant::now();
-    let mut run_report = report::Report::new(prepared, file, solutions, comparison, every);
-    run_report.trajectories_written = write_csv;
-    run_report.explain(&pipeline::verdicts(prepared, solutions), report.sources);
-    let (svg, runs) = figures.map_or_else(Default::default, |f| (f.svg, f.runs));
-    let runs: Vec<&syncc::simulate::Trajectory> = runs.iter().collect();
-    let rendered = if summarised {
-        report::text_files(&run_report, &programs, &runs)
-    } else {
-        report::page_files(&run_report, &runs)
     };
-    let mut files: Vec<(String, Vec<u8>)> =
-        rendered.into_iter().map(|f| (f.name, f.contents)).collect();
-    files.push(("sync-error.svg".to_owned(), svg.into_bytes()));
-    timings.push(("report render", started.elapsed()));
-    files.push((
-        "timings.txt".to_owned(),
-        timings_text(&timings).into_bytes(),
-    ));
-
-    if run_report.summarised() {
-        staging.set_schema(report::SUMMARISED_SCHEMA);
-    }
-    // The CSV is completed (flushed, fsynced) with the other files.
-    let written = staging
-        .write_all(&files, csv.into_iter().collect())
-        .and_then(|()| staging.commit());
-    if let Err(e) = written {
+    let run_report = match early {
+        Some(((lmi_written, elapsed), pages)) => {
+            // on its own thread, inside the simulation's wall time above
+            timings.push(("lmi files (beside)", elapsed));
+            let (run_report, svg, written) =
+                pages.write(comparison, figures.as_ref(), csv, &mut timings);
+            if let Err(error) = svg {
+                return figure_failed(&error);
+            }
+            if let Err(e) = lmi_written.and_then(Completions::wait) {
+                return report.fail(&e);
+            }
+            if let Err(e) = written {
+                return report.fail(&e);
+            }
+            run_report
+        }
+        None => {
+            let svg = match figures.as_ref().map(Figures::svg).transpose() {
+                Ok(svg) => svg.unwrap_or_default(),
+                Err(error) => return figure_failed(&error),
+            };
+            let started = Instant::now();
+            let mut run_report = report::Report::new(prepared, file, solutions, comparison, every);
+            run_report.trajectories_written = write_csv;
+            run_report.explain(&pipeline::verdicts(prepared, solutions), report.sources);
+            let runs: Vec<&syncc::simulate::Trajectory> =
+                figures.iter().flat_map(|f| &f.runs).collect();
+            let rendered = report::text_files(&run_report, &programs_of(solutions), &runs);
+            let mut files: Vec<(String, Vec<u8>)> =
+                rendered.into_iter().map(|f| (f.name, f.contents)).collect();
+            files.push(("sync-error.svg".to_owned(), svg.into_bytes()));
+            timings.push(("report render", started.elapsed()));
+            files.push((
+                "timings.txt".to_owned(),
+                timings_text(&timings).into_bytes(),
+            ));
+            staging.set_schema(report::SUMMARISED_SCHEMA);
+            // The CSV is completed (flushed, fsynced) with the other files.
+            if let Err(e) = staging.write_all(&files, csv.into_iter().collect()) {
+                return report.fail(&e);
+            }
+            run_report
+        }
+    };
+    if let Err(e) = staging.commit() {
         return report.fail(&e);
     }
     let certified = run_report.certified;
@@ -394,6 +427,133 @@ fn run_staged(
     super::leave_to_exit(run_report);
     super::leave_to_exit(solved);
     code
+}
+
+/// The pages of a report of up to [`report::LARGE_FLEET`] robots, prepared
+/// on the thread beside the simulation once the LMI files are written: the
+/// report but its simulation, `report.json` but the simulation's part, and
+/// the files, created in the staging folder, that the simulation's end
+/// fills ([`Pages::write`]).
+struct Pages {
+    report: report::Report<()>,
+    json: Option<report::JsonFrame>,
+    files: Result<PageFiles, CliError>,
+}
+
+/// The files [`Pages::write`] fills, created empty beforehand.
+struct PageFiles {
+    markdown: StagedWriter,
+    html: StagedWriter,
+    json: StagedWriter,
+    svg: StagedWriter,
+    timings: StagedWriter,
+}
+
+impl Pages {
+    /// The report of the run but its simulation, its `report.json` frame,
+    /// and the page files created in `staged`.
+    fn prepare(
+        staged: &mut FolderStaging,
+        prepared: &Prepared,
+        request: &RunRequest<'_>,
+        report: &Report,
+        solutions: &[SolveResult],
+        every: usize,
+        write_csv: bool,
+    ) -> Pages {
+        let mut draft = report::Report::new(prepared, request.file, solutions, (), every);
+        draft.trajectories_written = write_csv;
+        draft.explain(&pipeline::verdicts(prepared, solutions), report.sources);
+        // Every file of the folder is created now: the marker is written
+        // beside the simulation too.
+        let files = (|| {
+            let files = PageFiles {
+                markdown: staged.create("report.md")?,
+                html: staged.create("report.html")?,
+                json: staged.create("report.json")?,
+                svg: staged.create("sync-error.svg")?,
+                timings: staged.create("timings.txt")?,
+            };
+            staged.seal()?;
+            Ok(files)
+        })();
+        Pages {
+            json: draft.json_frame(),
+            report: draft,
+            files,
+        }
+    }
+
+    /// Renders the pages once the simulation is done and writes each file
+    /// as soon as it is rendered: `report.html` and `report.md` on one core
+    /// beside `sync-error.svg` and `report.json` (its frame completed) on
+    /// the other (about 8.6 M and 9.8 M instructions on the paper), each file written and `fsync`ed on a thread of its own
+    /// so that the disk's waits overlap the rendering, the streamed CSV's
+    /// `fsync` from the start, `timings.txt` (with `report render`) last.
+    /// Returns the whole report, the figure's outcome (an error is the
+    /// simulation's) and the files' (the first error in the order CSV,
+    /// `report.md`, `report.html`, `report.json`, `sync-error.svg`,
+    /// `timings.txt`; the error of creating the files before them).
+    fn write(
+        self,
+        comparison: syncc::simulate::Comparison,
+        figures: Option<&Figures>,
+        csv: Option<StagedWriter>,
+        timings: &mut Vec<(&str, std::time::Duration)>,
+    ) -> (
+        report::Report,
+        Result<(), pipeline::PipelineError>,
+        Result<(), CliError>,
+    ) {
+        let Pages {
+            report: draft,
+            json: frame,
+            files,
+        } = self;
+        let (files, created) = match files {
+            Ok(f) => (Some(f), Ok(())),
+            Err(e) => (None, Err(e)),
+        };
+        let [markdown, html, json, svg, timings_file] = match files {
+            Some(f) => [f.markdown, f.html, f.json, f.svg, f.timings].map(Some),
+            None => [None, None, None, None, None],
+        };
+        let runs: Vec<&syncc::simulate::Trajectory> =
+            figures.iter().flat_map(|f| &f.runs).collect();
+        // Writes a rendered file and completes it on a thread of its own.
+        let write = |file: Option<StagedWriter>, contents: String| {
+            file.map(|file| file.write_beside(contents.into_bytes()))
+        };
+        let csv = csv.map(|csv| csv.write_beside(Vec::new()));
+        let started = Instant::now();
+        let run_report = draft.with_simulation(comparison);
+        let ((html, markdown), (drawn, (svg, json))) = rayon::join(
+            || {
+                let html = write(html, report::html(&run_report, &runs));
+                (html, write(markdown, report::markdown(&run_report)))
+            },
+            || {
+                let drawn = figures.map(Figures::svg).transpose();
+                let (drawn, svg) = match drawn {
+                    Ok(drawn) => (Ok(()), write(svg, drawn.unwrap_or_default())),
+                    Err(e) => (Err(e), None),
+                };
+                let text = match frame {
+                    Some(frame) => frame.complete(&run_report.simulation),
+                    None => run_report.to_json(),
+                };
+                (drawn, (svg, write(json, text)))
+            },
+        );
+        timings.push(("report render", started.elapsed()));
+        let timings_file = write(timings_file, timings_text(timings));
+        let written = [csv, markdown, html, json, svg, timings_file]
+            .into_iter()
+            .flatten()
+            .map(Completions::wait)
+            .fold(created, Result::and);
+        (run_report, drawn, written)
+    }
 }
 
 /// The programs of the robots whose LMIs were built, in robot order.

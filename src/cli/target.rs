@@ -313,6 +313,7 @@ impl Target {
             files: Vec::new(),
             committed: false,
             schema: None,
+            sealed: false,
         };
         // A file system without `flock` leaves it unlocked: then no other
         // run takes it for stale either (see `is_stale`).
@@ -619,6 +620,16 @@ impl StagedWriter {
         self.error.as_ref().map(|e| CliError::write(&self.path, e))
     }
 
+    /// Writes `contents` to the end and completes the file (flush,
+    /// `fsync`) on a thread of its own while the caller goes on.
+    pub fn write_beside(mut self, contents: Vec<u8>) -> Completions {
+        Completions(vec![Batch::start(Box::new(move || {
+            // A write error is kept in the writer and returned by `finish`.
+            let _ = self.write_all(&contents);
+            vec![self.finish()]
+        }))])
+    }
+
     /// Flushes and `fsync`s; the first error met, if any.
     fn finish(&mut self) -> Result<(), CliError> {
         if self.error.is_none() {
@@ -667,8 +678,73 @@ impl Write for StagedWriter {
     }
 }
 
-/// The most files [`FolderStaging::write_all`] completes at once.
+/// The most files [`FolderStaging::write_beside`] completes at once.
 const PARALLEL_SYNCS: usize = 8;
+
+/// Files being completed (flushed, `fsync`ed) while their writer goes on
+/// ([`FolderStaging::write_beside`]); [`Completions::wait`] waits for them.
+pub struct Completions(Vec<Batch>);
+
+/// Some of the files of [`Completions`], completed one after the other on a
+/// thread of their own, or already completed on the caller's thread (when
+/// no thread can be had).
+enum Batch {
+    Running(std::thread::JoinHandle<Vec<Result<(), CliError>>>),
+    Done(Vec<Result<(), CliError>>),
+}
+
+/// What a [`Batch`] does: complete its files, each one's outcome in order.
+type BatchJob = Box<dyn FnOnce() -> Vec<Result<(), CliError>> + Send>;
+
+impl Completions {
+    /// Starts completing `writers` on up to [`PARALLEL_SYNCS`] threads.
+    fn start(mut writers: Vec<StagedWriter>) -> Completions {
+        let per_thread = writers.len().div_ceil(PARALLEL_SYNCS).max(1);
+        let mut batches = Vec::new();
+        while !writers.is_empty() {
+            let rest = writers.split_off(per_thread.min(writers.len()));
+            let mut files = std::mem::replace(&mut writers, rest);
+            batches.push(Batch::start(Box::new(move || {
+                files.iter_mut().map(StagedWriter::finish).collect()
+            })));
+        }
+        Completions(batches)
+    }
+
+    /// Waits for every file; the first error in the files' order.
+    pub fn wait(self) -> Result<(), CliError> {
+        let results: Vec<Result<(), CliError>> = self
+            .0
+            .into_iter()
+            .flat_map(|batch| match batch {
+                Batch::Running(handle) => handle
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+                Batch::Done(results) => results,
+            })
+            .collect();
+        results.into_iter().collect()
+    }
+}
+
+impl Batch {
+    /// Runs `job` on a new thread, or here where none can be had.
+    fn start(job: BatchJob) -> Batch {
+        // The job goes to the thread once it runs, so that a failed spawn
+        // leaves it here.
+        let (send, receive) = std::sync::mpsc::sync_channel::<BatchJob>(1);
+        let spawned = std::thread::Builder::new()
+            .name("syncc-fsync".to_owned())
+            .spawn(move || receive.recv().map(|job| job()).unwrap_or_default());
+        match spawned {
+            Ok(handle) => match send.send(job) {
+                Ok(()) => Batch::Running(handle),
+                Err(std::sync::mpsc::SendError(job)) => Batch::Done(job()),
+            },
+            Err(_) => Batch::Done(job()),
+        }
+    }
+}
 
 /// A folder being staged beside its target; removed unless committed.
 pub struct FolderStaging {
@@ -680,6 +756,8 @@ pub struct FolderStaging {
     committed: bool,
     /// The marker's schema when it is not the kind's (a summarised report).
     schema: Option<&'static str>,
+    /// Whether the marker is written ([`FolderStaging::seal`]).
+    sealed: bool,
 }
 
 impl FolderStaging {
@@ -687,6 +765,11 @@ impl FolderStaging {
     /// back to [`FolderStaging::finish`].
     pub fn create(&mut self, name: &str) -> Result<StagedWriter, CliError> {
         let shown = Path::new(&self.target.shown).join(name);
+        if self.sealed {
+            return Err(CliError::Internal {
+                message: format!("`{}` created after its folder's marker", shown.display()),
+            });
+        }
         if let Some(folder) = Path::new(name)
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -718,15 +801,26 @@ impl FolderStaging {
 
     /// Writes whole files into the staging folder, then completes them and
     /// `streamed` (files from [`FolderStaging::create`] written to the
-    /// end) together: each is flushed and `fsync`ed on a thread of its own
-    /// (at most [`PARALLEL_SYNCS`] at once), so that waiting for the disk
-    /// overlaps instead of queueing one file after the other. The first
-    /// error in the order `streamed`, then `files`, is returned.
+    /// end) together ([`FolderStaging::write_beside`], waited for). The
+    /// first error in the order `streamed`, then `files`, is returned.
     pub fn write_all(
         &mut self,
         files: &[(String, Vec<u8>)],
         streamed: Vec<StagedWriter>,
     ) -> Result<(), CliError> {
+        self.write_beside(files, streamed)?.wait()
+    }
+
+    /// Writes whole files into the staging folder and starts completing
+    /// them and `streamed` while the caller goes on: each is flushed and
+    /// `fsync`ed on a thread of its own (at most [`PARALLEL_SYNCS`] at
+    /// once), so that waiting for the disk overlaps instead of queueing one
+    /// file after the other.
+    pub fn write_beside(
+        &mut self,
+        files: &[(String, Vec<u8>)],
+        streamed: Vec<StagedWriter>,
+    ) -> Result<Completions, CliError> {
         let mut writers = streamed;
         for (name, contents) in files {
             let mut file = self.create(name)?;
@@ -734,28 +828,35 @@ impl FolderStaging {
             let _ = file.write_all(contents);
             writers.push(file);
         }
-        let per_thread = writers.len().div_ceil(PARALLEL_SYNCS).max(1);
-        let results: Vec<Result<(), CliError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = writers
-                .chunks_mut(per_thread)
-                .map(|chunk| {
-                    scope.spawn(move || {
-                        chunk
-                            .iter_mut()
-                            .map(StagedWriter::finish)
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect()
-        });
-        results.into_iter().collect()
+        Ok(Completions::start(writers))
     }
 
-    /// Writes the marker and replaces the target by the staged folder.
+    /// Writes the marker, listing every file created so far, and `fsync`s
+    /// it and the staging folder (its entries are complete) now, once the
+    /// last file is created while the files are still being written, so
+    /// that [`FolderStaging::commit`] is left with the swap; no file can be
+    /// created afterwards.
+    pub fn seal(&mut self) -> Result<(), CliError> {
+        if self.sealed {
+            return Ok(());
+        }
+        self.files.sort();
+        let mut manifest = format!("{}\n", self.schema.unwrap_or(self.kind.schema()));
+        for name in &self.files {
+            manifest.push_str(name);
+            manifest.push('\n');
+        }
+        self.marker
+            .write_all(manifest.as_bytes())
+            .and_then(|()| self.marker.sync_all())
+            .map_err(|e| self.target.write_error(&e))?;
+        sync_dir(&self.dir);
+        self.sealed = true;
+        Ok(())
+    }
+
+    /// Writes the marker (unless [`FolderStaging::seal`]ed) and replaces the
+    /// target by the staged folder.
     pub fn commit(mut self) -> Result<(), CliError> {
         self.commit_with(sys::exchange)
     }
@@ -766,17 +867,7 @@ impl FolderStaging {
     ) -> Result<(), CliError> {
         let target = self.target.clone();
         let error = |e: &io::Error| target.write_error(e);
-        self.files.sort();
-        let mut manifest = format!("{}\n", self.schema.unwrap_or(self.kind.schema()));
-        for name in &self.files {
-            manifest.push_str(name);
-            manifest.push('\n');
-        }
-        self.marker
-            .write_all(manifest.as_bytes())
-            .and_then(|()| self.marker.sync_all())
-            .map_err(|e| error(&e))?;
-        sync_dir(&self.dir);
+        self.seal()?;
         let _lock = target.lock_parent()?;
         match target.folder_state(self.kind)? {
             FolderState::Absent => fs::rename(&self.dir, &target.path).map_err(|e| error(&e))?,
@@ -983,6 +1074,44 @@ mod tests {
         assert_eq!(text(&report.join("report.md")), "new");
         assert_eq!(text(&report.join(MARKER)), "syncc-report/1\nreport.md\n");
         assert_eq!(names(&dir), ["report/"]);
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn files_completed_beside_are_in_the_committed_report() {
+        let dir = scratch("beside");
+        let report = dir.join("report");
+        let target = Target::folder(&report.to_string_lossy(), FolderKind::Report)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mut staging = target.stage_folder().unwrap_or_else(|e| panic!("{e}"));
+        let streamed = staging
+            .create("trajectories.csv")
+            .unwrap_or_else(|e| panic!("{e}"));
+        let page = staging
+            .create("report.md")
+            .unwrap_or_else(|e| panic!("{e}"));
+        let files = [("lmi.txt".to_owned(), b"lmi".to_vec())];
+        let lmi = staging
+            .write_beside(&files, Vec::new())
+            .unwrap_or_else(|e| panic!("{e}"));
+        staging.seal().unwrap_or_else(|e| panic!("{e}"));
+        assert!(staging.create("late.txt").is_err());
+        let written = [
+            lmi,
+            page.write_beside(b"page".to_vec()),
+            streamed.write_beside(b"t,x".to_vec()),
+        ]
+        .into_iter()
+        .try_for_each(Completions::wait);
+        written.unwrap_or_else(|e| panic!("{e}"));
+        staging.commit().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(text(&report.join("report.md")), "page");
+        assert_eq!(text(&report.join("lmi.txt")), "lmi");
+        assert_eq!(text(&report.join("trajectories.csv")), "t,x");
+        assert_eq!(
+            text(&report.join(MARKER)),
+            "syncc-report/1\nlmi.txt\nreport.md\ntrajectories.csv\n"
+        );
         let _ = fs::remove_dir_all(dir);
     }
 
