@@ -16,6 +16,7 @@ pub mod emit;
 pub mod error;
 pub mod input;
 pub mod program;
+pub mod redundant;
 pub mod run;
 pub mod size;
 pub mod solution;

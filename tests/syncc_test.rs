@@ -203,14 +203,28 @@ fn new_user_workflow_of_the_issue() {
     );
     dir.syncc(&[]).assert_code(0);
 
-    // A stored number perturbed by 1e-12 relative still passes ...
+    // A stored number (arm1's H[1,1]) perturbed by 1e-12 relative still
+    // passes ...
+    let h_row = stored
+        .lines()
+        .skip_while(|l| l.trim() != "H:")
+        .nth(1)
+        .expect("arm1's H in the stored solve");
+    let h11 = h_row
+        .split_whitespace()
+        .nth(1)
+        .expect("H[1,1] in its first row");
+    let value: f64 = h11.parse().expect("H[1,1] is a number");
+    let perturbed_row = |by: f64, text: &dyn Fn(f64) -> String| {
+        h_row.replacen(
+            h11,
+            &format!("{:>width$}", text(value * (1.0 + by)), width = h11.len()),
+            1,
+        )
+    };
     dir.write(
         "snapshots/paper.solve.snap",
-        &replace_once(
-            &stored,
-            "    [    1.9891e0    2.6453e-4]",
-            &format!("    [    {:e}    2.6453e-4]", 1.9891 * (1.0 + 1e-12)),
-        ),
+        &replace_once(&stored, h_row, &perturbed_row(1e-12, &|v| format!("{v:e}"))),
     );
     let noise = dir.syncc(&["--artefacts", "solve"]);
     noise.assert_code(0);
@@ -227,8 +241,8 @@ fn new_user_workflow_of_the_issue() {
         "snapshots/paper.solve.snap",
         &replace_once(
             &stored,
-            "    [    1.9891e0    2.6453e-4]",
-            &format!("    [    {:.4e}    2.6453e-4]", 1.9891 * (1.0 + 1e-3)),
+            h_row,
+            &perturbed_row(1e-3, &|v| format!("{v:.4e}")),
         ),
     );
     let perturbed = dir.syncc(&["--artefacts", "solve"]);

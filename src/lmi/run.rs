@@ -18,6 +18,7 @@ use super::program::{
     x_from_h_cube, x_from_ks, E19Form, Equation, GainBound, Gamma2, LmiProgram, StageProgram,
     UnknownKind,
 };
+use super::redundant;
 use super::solution::{
     Conservatism, Infeasibility, InstanceWeight, LmiCheck, RobotSolution, SolverRun, Source,
     Status, Suggestion, UncertaintyReport,
@@ -137,11 +138,33 @@ pub fn clarabel_runs() -> [u64; 2] {
 fn run(stage: &StageProgram, opts: SolveOptions) -> Result<RawSolution, LmiError> {
     let counter = if stage.stage == 1 { 0 } else { 1 };
     CLARABEL_RUNS[counter].fetch_add(1, Ordering::Relaxed);
-    solve_standard(&standard_form(stage), opts.verbose).map_err(|failure| LmiError::SolverSetup {
+    let setup = |failure| LmiError::SolverSetup {
         robot: stage.robot.clone(),
         stage: stage.stage,
         failure,
-    })
+    };
+    let form = standard_form(stage);
+    // The blocks implied by others are left out of the solve; the point is
+    // kept when they hold there as well as the kept ones do (an infeasible
+    // reduced form is an infeasible whole form: its dual, with zeros for
+    // them, is a certificate), otherwise the whole form is solved
+    // (lmi::redundant, docs/lmi-format.md "Implied vertex blocks").
+    let implied = redundant::implied_blocks(&form);
+    if implied.contains(&true) {
+        let raw =
+            solve_standard(&redundant::without(&form, &implied), opts.verbose).map_err(setup)?;
+        let kept = match raw.status {
+            RawStatus::PrimalInfeasible => true,
+            RawStatus::Solved | RawStatus::AlmostSolved => {
+                redundant::implied_hold(&form, &implied, &raw.x)
+            }
+            RawStatus::Failed => false,
+        };
+        if kept {
+            return Ok(redundant::widen(raw, &implied));
+        }
+    }
+    solve_standard(&form, opts.verbose).map_err(setup)
 }
 
 fn phase_name(stage: &StageProgram) -> &'static str {
