@@ -313,25 +313,6 @@ type Sampled = (f64, usize, Vec<(String, f64)>);
 /// sampling; the distinct ones run in parallel. A robot without H, or whose
 /// inertia cannot be evaluated, keeps the certified margin alone.
 pub fn sample_conservatism(prepared: &Prepared, solutions: &mut [SolveResult]) {
-    conservatism_samples(prepared, solutions).apply(solutions);
-}
-
-/// The samplings of [`sample_conservatism`], made from the solutions
-/// without changing them (so that they can run beside other work that
-/// reads the solutions, `syncc run`'s synchronised loop), then applied with
-/// [`ConservatismSamples::apply`].
-#[derive(Debug)]
-pub struct ConservatismSamples {
-    /// The sampling of each solution, in robot order (`None`: none made).
-    class_of: Vec<Option<usize>>,
-    /// Per distinct sampling: its result, or `None` when the inertia
-    /// cannot be evaluated.
-    sampled: Vec<Option<Sampled>>,
-}
-
-/// The samplings of [`sample_conservatism`] for `solutions`, not yet
-/// applied.
-pub fn conservatism_samples(prepared: &Prepared, solutions: &[SolveResult]) -> ConservatismSamples {
     let robots = &prepared.scenario.robots;
     let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
     let mut firsts: Vec<(usize, DMatrix<f64>, polytope::UncertaintyBox)> = Vec::new();
@@ -383,23 +364,14 @@ pub fn conservatism_samples(prepared: &Prepared, solutions: &[SolveResult]) -> C
             Some((found.value, found.samples, worst))
         })
         .collect();
-    ConservatismSamples { class_of, sampled }
-}
-
-impl ConservatismSamples {
-    /// Completes the conservatism figure of each of `solutions` (the ones
-    /// these samplings were made from) with its sampling.
-    pub fn apply(self, solutions: &mut [SolveResult]) {
-        let ConservatismSamples { class_of, sampled } = self;
-        for (solved, class) in solutions.iter_mut().zip(class_of) {
-            let (Ok(solved), Some(class)) = (solved, class) else {
-                continue;
-            };
-            if let (Some(c), Some(Some((value, samples, worst)))) =
-                (&mut solved.solution.conservatism, sampled.get(class))
-            {
-                c.sampled(*value, *samples, worst.clone());
-            }
+    for (solved, class) in solutions.iter_mut().zip(class_of) {
+        let (Ok(solved), Some(class)) = (solved, class) else {
+            continue;
+        };
+        if let (Some(c), Some(Some((value, samples, worst)))) =
+            (&mut solved.solution.conservatism, sampled.get(class))
+        {
+            c.sampled(*value, *samples, worst.clone());
         }
     }
 }

@@ -61,18 +61,7 @@ const HOLD_TOLERANCE: f64 = 1e-9;
 /// [`MIN_FAMILY`] blocks).
 pub fn implied_blocks(form: &StandardForm) -> Vec<bool> {
     let mut implied = vec![false; form.blocks.len()];
-    let mut orders: Vec<usize> = form
-        .blocks
-        .iter()
-        .filter(|b| b.kind == BlockKind::Psd)
-        .map(StdBlock::size)
-        .collect();
-    orders.sort_unstable();
-    orders.dedup();
-    for order in orders {
-        let family: Vec<usize> = (0..form.blocks.len())
-            .filter(|&b| form.blocks[b].kind == BlockKind::Psd && form.blocks[b].size() == order)
-            .collect();
+    for family in psd_families(form) {
         if family.len() < MIN_FAMILY {
             continue;
         }
@@ -87,14 +76,8 @@ pub fn implied_blocks(form: &StandardForm) -> Vec<bool> {
         if family.len() * family.len() * (rank + 1) > MAX_WORK {
             continue;
         }
-        let centroid: Vec<f64> = (0..rank)
-            .map(|k| coords.iter().map(|y| y[k]).sum::<f64>() / coords.len() as f64)
-            .collect();
         let mut kept: Vec<bool> = vec![true; family.len()];
         for v in 0..family.len() {
-            if strictly_highest(&coords, v, &centroid) {
-                continue;
-            }
             let others: Vec<&[f64]> = (0..family.len())
                 .filter(|&w| w != v && kept[w])
                 .map(|w| coords[w].as_slice())
@@ -106,6 +89,18 @@ pub fn implied_blocks(form: &StandardForm) -> Vec<bool> {
         }
     }
     implied
+}
+
+/// The PSD blocks of `form` by order, ascending: each family's block
+/// indices in block order.
+fn psd_families(form: &StandardForm) -> Vec<Vec<usize>> {
+    let mut families: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (b, block) in form.blocks.iter().enumerate() {
+        if block.kind == BlockKind::Psd {
+            families.entry(block.size()).or_default().push(b);
+        }
+    }
+    families.into_values().collect()
 }
 
 /// `form` without the blocks marked in `implied`.
@@ -135,36 +130,27 @@ pub fn implied_hold(form: &StandardForm, implied: &[bool], x: &[f64]) -> bool {
             .and_then(|e| e.min())
             .map(|e| (e, scale))
     };
-    let mut orders: Vec<usize> = form
-        .blocks
-        .iter()
-        .zip(implied)
-        .filter(|(_, &left_out)| left_out)
-        .map(|(b, _)| b.size())
-        .collect();
-    orders.sort_unstable();
-    orders.dedup();
-    orders.into_iter().all(|order| {
-        let of_order = |left_out: bool| {
-            form.blocks
-                .iter()
-                .zip(implied)
-                .filter(move |(b, &l)| {
-                    l == left_out && b.kind == BlockKind::Psd && b.size() == order
-                })
-                .map(|(b, _)| least(b))
-        };
-        let Some(floor) = of_order(false)
-            .map(|e| e.map(|(e, _)| e))
-            .try_fold(f64::INFINITY, |m, e| e.map(|e| m.min(e)))
-        else {
-            return false;
-        };
-        of_order(true).all(|e| match e {
-            Some((e, scale)) => e >= floor - HOLD_TOLERANCE * scale.max(1.0),
-            None => false,
+    psd_families(form)
+        .into_iter()
+        .filter(|family| family.iter().any(|&b| implied[b]))
+        .all(|family| {
+            let of_kind = |left_out: bool| {
+                family
+                    .iter()
+                    .filter(move |&&b| implied[b] == left_out)
+                    .map(|&b| least(&form.blocks[b]))
+            };
+            let Some(floor) = of_kind(false)
+                .map(|e| e.map(|(e, _)| e))
+                .try_fold(f64::INFINITY, |m, e| e.map(|e| m.min(e)))
+            else {
+                return false;
+            };
+            of_kind(true).all(|e| match e {
+                Some((e, scale)) => e >= floor - HOLD_TOLERANCE * scale.max(1.0),
+                None => false,
+            })
         })
-    })
 }
 
 /// `raw` of the reduced form as a result of the whole form: the blocks left
@@ -251,20 +237,6 @@ fn affine_coordinates(points: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
             })
             .collect(),
     )
-}
-
-/// Whether point `v` is, along the direction from `centroid` to it, higher
-/// than every other point by more than [`HULL_TOLERANCE`]: then it is an
-/// extreme point (the only maximiser of a linear function over the points),
-/// in the hull of no others, and needs no simplex run.
-fn strictly_highest(coords: &[Vec<f64>], v: usize, centroid: &[f64]) -> bool {
-    let direction: Vec<f64> = coords[v].iter().zip(centroid).map(|(a, c)| a - c).collect();
-    let height = |y: &[f64]| y.iter().zip(&direction).map(|(a, d)| a * d).sum::<f64>();
-    let top = height(&coords[v]);
-    coords
-        .iter()
-        .enumerate()
-        .all(|(w, y)| w == v || height(y) < top - HULL_TOLERANCE)
 }
 
 /// Whether `target` is, to within [`HULL_TOLERANCE`], a convex combination
