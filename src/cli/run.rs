@@ -216,7 +216,7 @@ fn run_staged(
         let sampled = sample.then(|| {
             let started = Instant::now();
             let mut sampled = solutions.to_vec();
-            pipeline::conservatism_samples(prepared, solutions).apply(&mut sampled);
+            pipeline::sample_conservatism(prepared, &mut sampled);
             (sampled, started.elapsed())
         });
         let reported = sampled.as_ref().map_or(solutions, |(s, _)| s.as_slice());
