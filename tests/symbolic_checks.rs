@@ -12,8 +12,8 @@ use syncc::polytope::{
 };
 use syncc::symbolic::{
     check_skew_symmetry, check_symmetric, christoffel_coriolis, gravity_from_potential,
-    CheckOptions, Env, Evidence, ExprPool, Interval, SampleBox, SkewCheck, SymMatrix,
-    SymmetryCheck, Tape, Var,
+    CheckOptions, Env, Evidence, ExprPool, Interval, SampleBox, SharedPrograms, SkewCheck,
+    SymMatrix, SymmetryCheck, Tape, Var,
 };
 
 /// Arm 1 of the paper: m in [10, 12], l in [0.4, 0.5], lc = 0.3, g = 9.8.
@@ -398,4 +398,59 @@ fn tape_of_planar2_matches_tree_and_folds_bound_parameters() {
     assert!(tape.eval(&x[..3], &mut scratch, &mut y).is_err());
     let missing = Tape::compile(&pool, &outs, &inputs);
     assert!(missing.is_err());
+}
+
+/// `(a b) c x` and `a (b c) x` bound to values for which the two routes to
+/// the folded coefficient round to the same bits (a = 11: 1.485 both
+/// ways) and to values for which they do not (a = 7.5: 1.0125 and
+/// 1.0125000000000002) compile to one program: the folded constants stay
+/// apart by the node they were folded from, so the program's structure
+/// does not depend on the coincidence, and each output keeps the bits of
+/// its tree.
+#[test]
+fn folds_that_round_alike_by_two_routes_leave_the_program_unchanged() {
+    let mut pool = ExprPool::new();
+    let (a, b, c) = (
+        pool.param_named("a"),
+        pool.param_named("b"),
+        pool.param_named("c"),
+    );
+    let q = pool.q(0);
+    let x = pool.sin(q);
+    let ab = pool.mul(a, b);
+    let ab_c = pool.mul(ab, c);
+    let bc = pool.mul(b, c);
+    let a_bc = pool.mul(a, bc);
+    let outs = [pool.mul(ab_c, x), pool.mul(a_bc, x)];
+    assert_ne!(outs[0], outs[1]);
+    let coincide = [11.0, 0.45, 0.3];
+    let differ = [7.5, 0.45, 0.3];
+    assert_eq!((11.0 * 0.45) * 0.3, 11.0 * (0.45 * 0.3));
+    assert_ne!((7.5 * 0.45) * 0.3, 7.5 * (0.45 * 0.3));
+    let mut programs = SharedPrograms::default();
+    let tapes: Vec<Tape> = [coincide, differ]
+        .iter()
+        .map(|vals| {
+            let mut pool = pool.clone();
+            let bound = pool.bind_params_many(&outs, &vals.map(Some));
+            let mut tape = Tape::compile(&pool, &bound, &[Var::Q(0)]).unwrap();
+            programs.share(&mut tape);
+            let mut scratch = tape.scratch();
+            let mut y = [0.0; 2];
+            let q0 = 0.7;
+            tape.eval(&[q0], &mut scratch, &mut y).unwrap();
+            let env = Env {
+                params: vals,
+                q: &[q0],
+                dq: &[],
+                t: 0.0,
+            };
+            for (k, &o) in outs.iter().enumerate() {
+                assert_eq!(y[k].to_bits(), pool.eval(o, &env).unwrap().to_bits());
+            }
+            tape
+        })
+        .collect();
+    assert_eq!(programs.len(), 1);
+    assert!(tapes[0].shares_program_with(&tapes[1]));
 }

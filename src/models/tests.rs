@@ -4,6 +4,7 @@
 use super::*;
 use crate::check::check_text;
 use crate::source::MemoryFiles;
+use std::collections::HashSet;
 
 fn paper() -> ir::Scenario {
     let (_, result) = check_text(
@@ -65,10 +66,12 @@ fn reference_derivatives_are_exact() {
     assert!((ddx[0] + amp * w * w * (w * t).sin()).abs() < 1e-10);
 }
 
-/// The arms of the paper have other masses, so other constants, but
-/// mostly the same program: shared, each tape evaluates to the bits of its
-/// own compiled alone; the network's pairs are such tapes, and the output table gives
-/// A and B column-major, as the symbolic dynamics.
+/// The arms of the paper have other masses, so other constants, but one
+/// program (whether two routes to a folded product round to the same bits,
+/// as they do for some of the masses and not for others, does not change
+/// it): shared, each tape evaluates to the bits of its own compiled alone;
+/// the network's pairs are such tapes, and the output table gives A and B
+/// column-major, as the symbolic dynamics.
 #[test]
 fn pair_tapes_share_one_program_and_keep_their_values() {
     let scenario = paper();
@@ -87,13 +90,16 @@ fn pair_tapes_share_one_program_and_keep_their_values() {
     for pair in &mut shared {
         programs.share(&mut pair.tape);
     }
-    // two of the three arms compile to one program (the third's constants
-    // fold into another one)
-    assert!(programs.len() < shared.len());
-    let n = shared.len();
-    let sharing =
-        (0..n).any(|i| ((i + 1)..n).any(|j| shared[i].tape.shares_program_with(&shared[j].tape)));
-    assert!(sharing);
+    // the three arms compile to one program, so they run in one lane class
+    assert_eq!(programs.len(), 1);
+    assert!(shared
+        .iter()
+        .all(|pair| pair.tape.shares_program_with(&shared[0].tape)));
+    let lane_classes: HashSet<Option<usize>> = shared
+        .iter()
+        .map(simulate::ManipulatorPair::lane_class)
+        .collect();
+    assert_eq!(lane_classes.len(), 1);
     let (q, dq) = ([0.7, -0.4], [1.3, 2.1]);
     let eval = |p: &dyn simulate::ManipulatorPair| {
         let mut ws = p.workspace();

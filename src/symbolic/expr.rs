@@ -76,10 +76,11 @@ pub enum Node {
     Sign(ExprId),
 }
 
-/// Hash key of a node: like [`Node`] but with constants as normalised bits.
+/// Hash key of a node: like [`Node`] but with constants as normalised bits
+/// and the node they were folded from, if any ([`ExprPool::fold_origin`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Key {
-    Const(u64),
+    Const(u64, Option<u32>),
     Param(u32),
     Q(u32),
     Dq(u32),
@@ -108,9 +109,9 @@ fn const_bits(c: f64) -> u64 {
     }
 }
 
-fn key_of(n: &Node) -> Key {
+fn key_of(n: &Node, origin: Option<ExprId>) -> Key {
     match *n {
-        Node::Const(c) => Key::Const(const_bits(c)),
+        Node::Const(c) => Key::Const(const_bits(c), origin.map(|o| o.0)),
         Node::Param(i) => Key::Param(i),
         Node::Q(i) => Key::Q(i),
         Node::Dq(i) => Key::Dq(i),
@@ -169,6 +170,13 @@ pub struct ExprPool {
     map: HashMap<Key, ExprId>,
     param_names: Vec<String>,
     param_index: HashMap<String, u32>,
+    /// While [`ExprPool::substitute_many`] rebuilds a node whose operands
+    /// it changed, that node: the constants folded meanwhile are keyed by
+    /// it as well as by their value, so that two routes to one value (such
+    /// as `(a b) c` and `a (b c)` folding to the same bits for some
+    /// values of `a`, `b`, `c` and not for others) stay two constants, and
+    /// the structure of the result does not depend on such coincidences.
+    fold_origin: Option<ExprId>,
 }
 
 impl ExprPool {
@@ -205,7 +213,7 @@ impl ExprPool {
     }
 
     fn intern(&mut self, n: Node) -> ExprId {
-        let k = key_of(&n);
+        let k = key_of(&n, self.fold_origin);
         if let Some(&id) = self.map.get(&k) {
             return id;
         }
@@ -732,6 +740,8 @@ impl ExprPool {
         let mut memo: HashMap<ExprId, ExprId> = HashMap::with_capacity(order.len());
         for id in order {
             let m = |x: ExprId, memo: &HashMap<ExprId, ExprId>| memo.get(&x).copied().unwrap_or(x);
+            let rebuilt = self.children(id).into_iter().any(|c| m(c, &memo) != c);
+            self.fold_origin = rebuilt.then_some(id);
             let new = match self.node(id) {
                 Node::Const(_) => id,
                 Node::Param(_) | Node::Q(_) | Node::Dq(_) | Node::Time => {
@@ -755,6 +765,7 @@ impl ExprPool {
             };
             memo.insert(id, new);
         }
+        self.fold_origin = None;
         roots
             .iter()
             .map(|e| memo.get(e).copied().unwrap_or(*e))
