@@ -1182,39 +1182,63 @@ impl simulate::ManipulatorPair for CompiledPair {
         Some(self.tape.program_identity())
     }
 
-    /// The members' register files interleaved (register `r` of lane `l`
-    /// is `members[l]`'s register `r`, its constants included).
+    /// The members' constants interleaved (constant register `r` of lane
+    /// `l` is `members[l]`'s register `r`, [`Tape::constant_registers`]):
+    /// the inputs and temporaries live in the caller's shared register
+    /// file ([`CompiledPair::lane_registers`]), not here.
     fn lane_workspace(&self, members: [&simulate::Workspace; LANES]) -> LaneWorkspace {
-        let len = members.iter().map(|m| m.values.len()).min().unwrap_or(0);
+        let constants = self.tape.constant_registers();
+        let complete = members.iter().all(|m| m.values.len() >= constants.end);
         LaneWorkspace {
-            values: (0..len)
-                .map(|r| std::array::from_fn(|l| members[l].values[r]))
-                .collect(),
+            values: if complete {
+                constants
+                    .map(|r| std::array::from_fn(|l| members[l].values[r]))
+                    .collect()
+            } else {
+                Vec::new()
+            },
         }
     }
 
+    /// The tape's register file ([`Tape::register_file_len`]).
+    fn lane_registers(&self) -> usize {
+        self.tape.register_file_len()
+    }
+
     /// The tape run once over the first `lanes` lanes
-    /// ([`Tape::run_first_lanes_in`]; all of them from [`LANES`] on), the
-    /// outputs copied per lane as [`AbcOrder::write`] does; on failure (a
-    /// work area of another program) every output is NaN.
+    /// ([`Tape::run_first_lanes_in`]; all of them from [`LANES`] on) in
+    /// the first [`CompiledPair::lane_registers`] of `registers`, after
+    /// the inputs and the lanes' constants are copied in, the outputs
+    /// copied per lane as [`AbcOrder::write`] does; on failure (a work
+    /// area of another program, or a register file too short) every
+    /// output is NaN.
     fn eval_lanes_with(
         &self,
-        workspace: &mut LaneWorkspace,
+        workspace: &LaneWorkspace,
+        registers: &mut [Lane],
         lanes: usize,
         inputs: &[Lane],
         out: &mut [Lane],
     ) {
-        let regs = &mut workspace.values;
         let n = 2 * self.joints;
-        let ran = regs.len() >= n && inputs.len() >= n && {
-            regs[..n].copy_from_slice(&inputs[..n]);
-            match lanes {
-                ..=2 => self.tape.run_first_lanes_in::<2, LANES>(regs),
-                3 => self.tape.run_first_lanes_in::<3, LANES>(regs),
-                _ => self.tape.run_lanes_in(regs),
-            }
-            .is_ok()
-        };
+        let constants = self.tape.constant_registers();
+        let file = self.tape.register_file_len();
+        let file_end = file.min(registers.len());
+        let regs = &mut registers[..file_end];
+        let ran = regs.len() == file
+            && inputs.len() >= n
+            && n <= constants.start
+            && workspace.values.len() == constants.len()
+            && {
+                regs[..n].copy_from_slice(&inputs[..n]);
+                regs[constants].copy_from_slice(&workspace.values);
+                match lanes {
+                    ..=2 => self.tape.run_first_lanes_in::<2, LANES>(regs),
+                    3 => self.tape.run_first_lanes_in::<3, LANES>(regs),
+                    _ => self.tape.run_lanes_in(regs),
+                }
+                .is_ok()
+            };
         if !ran {
             regs.fill([f64::NAN; LANES]);
         }

@@ -179,7 +179,24 @@ proptest! {
             }
         }
         let mut first_two = lanes.clone();
+        // a file shared with other runs: whatever it held, the inputs and
+        // the constants (all of them in `constant_registers`) copied in
+        // give the same values
+        let mut shared = vec![[7.5; 4]; tape.register_file_len()];
+        let constants = tape.constant_registers();
+        shared[..5].copy_from_slice(&lanes[..5]);
+        shared[constants.clone()].copy_from_slice(&lanes[constants]);
         tape.run_lanes_in(&mut lanes).unwrap();
+        tape.run_lanes_in(&mut shared).unwrap();
+        for &r in tape.output_registers() {
+            for l in 0..4 {
+                let (got, want) = (shared[r as usize][l], lanes[r as usize][l]);
+                prop_assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "register {r}, lane {l} of the shared file: {got} against {want}"
+                );
+            }
+        }
         // the first two lanes alone: the same values there, the others untouched
         let untouched = first_two.clone();
         tape.run_first_lanes_in::<2, 4>(&mut first_two).unwrap();

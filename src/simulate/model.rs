@@ -83,12 +83,16 @@ pub const LANES: usize = 4;
 /// One value per lane.
 pub type Lane = [f64; LANES];
 
-/// The work area of one lane evaluation ([`ManipulatorPair::eval_lanes_with`])
-/// of [`LANES`] pairs: made once by [`ManipulatorPair::lane_workspace`],
-/// owned by the caller; its meaning is the model's.
+/// What one lane evaluation ([`ManipulatorPair::eval_lanes_with`]) of
+/// [`LANES`] pairs keeps of its own (e.g. the lanes' constants): made once
+/// by [`ManipulatorPair::lane_workspace`], owned by the caller, read-only
+/// while evaluating; its meaning is the model's. What an evaluation writes
+/// lives in a register file the caller shares among its lane evaluations
+/// ([`ManipulatorPair::lane_registers`]), so that each lane of robots
+/// brings only its constants into the caches, not a file of temporaries.
 #[derive(Debug, Clone, Default)]
 pub struct LaneWorkspace {
-    /// The model's scratch values, one per lane.
+    /// The model's values, one per lane.
     pub values: Vec<Lane>,
 }
 
@@ -126,23 +130,33 @@ pub trait ManipulatorPair: Send + Sync {
         let _ = members;
         LaneWorkspace::default()
     }
+    /// The length of the register file [`ManipulatorPair::eval_lanes_with`]
+    /// evaluates in (0, the default, for pairs without a lane class); a
+    /// caller may share one file, of the longest length, among the lane
+    /// evaluations of all its lane classes.
+    fn lane_registers(&self) -> usize {
+        0
+    }
     /// Evaluates the first `lanes` pairs of a
-    /// [`ManipulatorPair::lane_workspace`] at once: `inputs` are `q` (n)
-    /// then `dq` (n), a value per lane, and `out` receives per lane the
-    /// plant's A, B (column-major), C, then the model's. Lane `l` below
-    /// `lanes` must get exactly the values of
-    /// [`ManipulatorPair::eval_pair_with`] of its pair; the values of the
-    /// lanes from `lanes` on are unspecified (a lane with fewer robots than
-    /// [`LANES`] need not compute its spare lanes); must not allocate.
-    /// The default (for pairs without a lane class) writes NaN.
+    /// [`ManipulatorPair::lane_workspace`] at once in the caller's
+    /// `registers` (at least [`ManipulatorPair::lane_registers`] long; what
+    /// they hold before is never read): `inputs` are `q` (n) then `dq`
+    /// (n), a value per lane, and `out` receives per lane the plant's A, B
+    /// (column-major), C, then the model's. Lane `l` below `lanes` must get
+    /// exactly the values of [`ManipulatorPair::eval_pair_with`] of its
+    /// pair; the values of the lanes from `lanes` on are unspecified (a
+    /// lane with fewer robots than [`LANES`] need not compute its spare
+    /// lanes); must not allocate. The default (for pairs without a lane
+    /// class) writes NaN.
     fn eval_lanes_with(
         &self,
-        workspace: &mut LaneWorkspace,
+        workspace: &LaneWorkspace,
+        registers: &mut [Lane],
         lanes: usize,
         inputs: &[Lane],
         out: &mut [Lane],
     ) {
-        let _ = (workspace, lanes, inputs);
+        let _ = (workspace, registers, lanes, inputs);
         out.fill([f64::NAN; LANES]);
     }
 }

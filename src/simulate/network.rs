@@ -23,7 +23,8 @@
 //! lane solve, each lane with exactly its robot's operations (so the same
 //! values), the interpreter's dispatch shared and the lanes' divisions
 //! overlapped, and a lane of fewer robots computing only theirs; such
-//! robots keep no register file of their own.
+//! robots keep no register file of their own, and their lane only its
+//! models' constants: the models run in one register file per block.
 
 use std::sync::Arc;
 
@@ -252,6 +253,10 @@ struct Parts<'a> {
     d: &'a mut [f64],
     /// z = H1 e + H2 sum(e_i - e_j) + J tau_s (eq. 7), only with outputs.
     z: &'a mut [f64],
+    /// A copy of the robot's beta (n x n), right after the vectors a robot
+    /// evaluated in a lane uses (all those before it): such a robot's step
+    /// touches one contiguous run of its values.
+    beta: &'a mut [f64],
     rhs: &'a mut [f64],
     c: &'a mut [f64],
     ch: &'a mut [f64],
@@ -262,10 +267,9 @@ struct Parts<'a> {
     /// Scratch for A^ - A and B^ - B (differences first, so identical
     /// models give d = 0 exactly).
     dm: &'a mut [f64],
-    /// Copies of the robot's gains K, beta, Ks, H1, H2, J (so the hot path
+    /// Copies of the robot's gains K, Ks, H1, H2, J (so the hot path
     /// reads them from this block, not from six allocations of the spec).
     k: &'a mut [f64],
-    beta: &'a mut [f64],
     ks: &'a mut [f64],
     h1: &'a mut [f64],
     h2: &'a mut [f64],
@@ -277,7 +281,8 @@ const VECTORS: usize = 18;
 const MATRICES: usize = 11;
 
 /// Where the vectors read outside the closed loop sit in
-/// [`RobotWork::values`] (their rank among the vectors of [`Parts`]).
+/// [`RobotWork::values`] (their rank among the vectors of [`Parts`], all
+/// of them before its first matrix).
 const X: usize = 0;
 const DX: usize = 1;
 const XBAR: usize = 2;
@@ -320,6 +325,7 @@ impl<'a> Parts<'a> {
             w: take(n),
             d: take(n),
             z: take(n),
+            beta: take(nn),
             rhs: take(n),
             c: take(n),
             ch: take(n),
@@ -329,7 +335,6 @@ impl<'a> Parts<'a> {
             bh: take(nn),
             dm: take(nn),
             k: take(nn),
-            beta: take(nn),
             ks: take(nn),
             h1: take(nn),
             h2: take(nn),
@@ -554,9 +559,14 @@ impl BlockLanes {
             }
         }
         single.sort_unstable();
+        let registers = lanes
+            .iter()
+            .map(|lane| lane.pair.lane_registers())
+            .max()
+            .unwrap_or(0);
         BlockLanes {
             lanes,
-            scratch: LaneScratch::new(n),
+            scratch: LaneScratch::new(n, registers),
             single,
             failed: false,
         }
@@ -578,14 +588,20 @@ struct LaneWork {
     pair: Arc<dyn ManipulatorPair>,
     /// The robots' disturbances (here, not read from the robots' specs).
     disturbances: Vec<Option<Arc<dyn Disturbance>>>,
-    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]).
+    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]:
+    /// their constants; the rest of their evaluation is in the block's
+    /// [`LaneScratch::registers`]).
     models: LaneWorkspace,
     /// The robots' K, Ks, H1, H2, J (n x n each, column-major).
     gains: Vec<Lane>,
 }
 
-/// The values of one lane evaluation, reused by a block's lanes.
+/// The values of one lane evaluation, reused by a block's lanes (so they
+/// stay in the first-level cache while the lanes' own data streams past).
 struct LaneScratch {
+    /// The register file the lanes' models evaluate in
+    /// ([`ManipulatorPair::lane_registers`], the longest of the block's).
+    registers: Vec<Lane>,
     /// The models' inputs: x then x', a value per lane.
     inputs: Vec<Lane>,
     /// The models' outputs: the plant's A, B, C, then the model's.
@@ -600,9 +616,10 @@ struct LaneScratch {
 }
 
 impl LaneScratch {
-    fn new(n: usize) -> LaneScratch {
+    fn new(n: usize, registers: usize) -> LaneScratch {
         let lanes = |len: usize| vec![[0.0; LANES]; len];
         LaneScratch {
+            registers: lanes(registers),
             inputs: lanes(2 * n),
             outputs: lanes(2 * (2 * n * n + n)),
             vectors: lanes(LANE_VECTORS * n),
@@ -1340,6 +1357,7 @@ fn lane_dynamics_n<const ACTIVE: usize>(
         gains,
     } = lane;
     let LaneScratch {
+        registers,
         inputs,
         outputs: abc,
         vectors,
@@ -1388,7 +1406,7 @@ fn lane_dynamics_n<const ACTIVE: usize>(
             dist[j] = lane_of(W, j);
         }
     }
-    pair.eval_lanes_with(models, ACTIVE, inputs, abc);
+    pair.eval_lanes_with(models, registers, ACTIVE, inputs, abc);
     let (e, q, qd, diff, dist) = (&*e, &*q, &*qd, &*diff, &*dist);
     let (plant, model) = abc.split_at(m);
     let (pa, rest) = plant.split_at(nn);

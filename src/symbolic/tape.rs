@@ -199,7 +199,7 @@ impl Tape {
     /// A bare register file with the constants preloaded, for
     /// [`Tape::run_in`] (a caller that keeps it in its own work area).
     pub fn registers(&self) -> Vec<f64> {
-        let mut regs = vec![0.0; self.program.n_regs.max(64).next_power_of_two()];
+        let mut regs = vec![0.0; self.register_file_len()];
         for &(r, c) in &self.consts {
             regs[r as usize] = c;
         }
@@ -307,6 +307,24 @@ impl Tape {
     /// Number of instructions (operations per evaluation).
     pub fn n_instructions(&self) -> usize {
         self.program.instrs.len()
+    }
+
+    /// The registers holding the constants (written once by
+    /// [`Tape::registers`], read-only while the tape runs): those after the
+    /// inputs, see [`Tape`]'s layout. A caller that keeps several register
+    /// files of one program can keep only these per file and run in one
+    /// shared file (`crate::models`' lane evaluation does).
+    pub fn constant_registers(&self) -> std::ops::Range<usize> {
+        let start = self.program.inputs.len();
+        start..start + self.consts.len()
+    }
+
+    /// The length of the register files of [`Tape::registers`]: the
+    /// registers rounded up to a power of two (at least 64), the lengths
+    /// [`Tape::run_in`] and [`Tape::run_lanes_in`] run without bounds
+    /// checks.
+    pub fn register_file_len(&self) -> usize {
+        self.program.n_regs.max(64).next_power_of_two()
     }
 
     /// Number of registers (inputs + constants + temporaries).
