@@ -525,6 +525,10 @@ fn robots_per_block(robots: usize, threads: usize) -> usize {
 /// or alone in theirs).
 struct BlockLanes {
     lanes: Vec<LaneWork>,
+    /// The distinct weights of the block's lanes ([`LaneWeights`]): the
+    /// lanes of robots with equal K, H1, H2, J (a fleet's, usually) read
+    /// one copy of them.
+    weights: Vec<LaneWeights>,
     /// The lanes' scratch (one lane at a time).
     scratch: LaneScratch,
     /// Block-local indices, ascending.
@@ -548,13 +552,15 @@ impl BlockLanes {
                 None => single.push(k),
             }
         }
-        let mut lanes = Vec::new();
+        let (mut lanes, mut weights) = (Vec::new(), Vec::new());
         for group in classes
             .iter()
             .flat_map(|(_, members)| members.chunks(LANES))
         {
             match (group, block[group[0]].pair.as_ref()) {
-                ([_, _, ..], Some(pair)) => lanes.push(LaneWork::new(n, pair, group, block)),
+                ([_, _, ..], Some(pair)) => {
+                    lanes.push(LaneWork::new(n, pair, group, block, &mut weights))
+                }
                 _ => single.extend_from_slice(group),
             }
         }
@@ -566,6 +572,7 @@ impl BlockLanes {
             .unwrap_or(0);
         BlockLanes {
             lanes,
+            weights,
             scratch: LaneScratch::new(n, registers),
             single,
             failed: false,
@@ -592,9 +599,16 @@ struct LaneWork {
     /// their constants; the rest of their evaluation is in the block's
     /// [`LaneScratch::registers`]).
     models: LaneWorkspace,
-    /// The robots' K, Ks, H1, H2, J (n x n each, column-major).
-    gains: Vec<Lane>,
+    /// The robots' Ks (n x n, column-major).
+    ks: Vec<Lane>,
+    /// Which of its block's [`BlockLanes::weights`] holds the robots' K,
+    /// H1, H2, J.
+    weights: usize,
 }
+
+/// The K, H1, H2, J (n x n each, column-major, in that order) of the robots
+/// of a lane, a value per lane.
+type LaneWeights = Vec<Lane>;
 
 /// The values of one lane evaluation, reused by a block's lanes (so they
 /// stay in the first-level cache while the lanes' own data streams past).
@@ -634,12 +648,14 @@ const LANE_VECTORS: usize = 10;
 
 impl LaneWork {
     /// The lane work of the robots `members` of `block` (block-local
-    /// indices, at most [`LANES`], with pairs of `pair`'s lane class).
+    /// indices, at most [`LANES`], with pairs of `pair`'s lane class); its
+    /// weights are found in, or added to, the block's `weights`.
     fn new(
         n: usize,
         pair: &Arc<dyn ManipulatorPair>,
         members: &[usize],
         block: &[RobotSpec],
+        weights: &mut Vec<LaneWeights>,
     ) -> LaneWork {
         let files: Vec<Workspace> = members
             .iter()
@@ -654,22 +670,32 @@ impl LaneWork {
         let specs: [&RobotSpec; LANES] =
             std::array::from_fn(|l| &block[members[l.min(members.len() - 1)]]);
         let nn = n * n;
-        fn gains_of(r: &RobotSpec) -> [&DMatrix<f64>; 5] {
-            [&r.k, &r.ks, &r.h1, &r.h2, &r.j]
-        }
-        let gains = (0..5)
-            .flat_map(|g| {
-                (0..nn).map(move |k| {
-                    std::array::from_fn(|l| {
-                        gains_of(specs[l])[g]
-                            .as_slice()
-                            .get(k)
-                            .copied()
-                            .unwrap_or(f64::NAN)
+        let lanes_of = |gains: &[fn(&RobotSpec) -> &DMatrix<f64>]| -> Vec<Lane> {
+            gains
+                .iter()
+                .flat_map(|gain| {
+                    (0..nn).map(move |k| {
+                        std::array::from_fn(|l| {
+                            gain(specs[l])
+                                .as_slice()
+                                .get(k)
+                                .copied()
+                                .unwrap_or(f64::NAN)
+                        })
                     })
                 })
-            })
-            .collect();
+                .collect()
+        };
+        let own = lanes_of(&[|r| &r.k, |r| &r.h1, |r| &r.h2, |r| &r.j]);
+        let bits =
+            |w: &LaneWeights| -> Vec<u64> { w.iter().flatten().map(|v| v.to_bits()).collect() };
+        let index = match weights.iter().position(|w| bits(w) == bits(&own)) {
+            Some(index) => index,
+            None => {
+                weights.push(own);
+                weights.len() - 1
+            }
+        };
         LaneWork {
             members: members.to_vec(),
             pair: Arc::clone(pair),
@@ -678,7 +704,8 @@ impl LaneWork {
                 .map(|&k| block[k].disturbance.clone())
                 .collect(),
             models: pair.lane_workspace(files),
-            gains,
+            ks: lanes_of(&[|r| &r.ks]),
+            weights: index,
         }
     }
 }
@@ -1090,20 +1117,22 @@ fn block_dynamics(
     }
     let BlockLanes {
         lanes: list,
+        weights,
         scratch,
         ..
     } = lanes;
     for lane in list.iter_mut() {
+        let weights = &weights[lane.weights][..];
         // only as many lanes as the lane has robots are computed
         match lane.members.len() {
             ..=2 => with_joints!(n, |n| lane_dynamics_n::<2>(
-                n, work, lane, scratch, robots, sync, t, outputs, dy
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
             3 => with_joints!(n, |n| lane_dynamics_n::<3>(
-                n, work, lane, scratch, robots, sync, t, outputs, dy
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
             _ => with_joints!(n, |n| lane_dynamics_n::<LANES>(
-                n, work, lane, scratch, robots, sync, t, outputs, dy
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
         }
     }
@@ -1341,6 +1370,7 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     n: usize,
     work: &mut [RobotWork],
     lane: &mut LaneWork,
+    weights: &[Lane],
     scratch: &mut LaneScratch,
     robots: &[RobotSpec],
     sync: bool,
@@ -1354,7 +1384,8 @@ fn lane_dynamics_n<const ACTIVE: usize>(
         pair,
         disturbances,
         models,
-        gains,
+        ks,
+        ..
     } = lane;
     let LaneScratch {
         registers,
@@ -1413,9 +1444,8 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     let (pb, pc) = rest.split_at(nn);
     let (ah, rest) = model.split_at(nn);
     let (bh, ch) = rest.split_at(nn);
-    let gains = &gains[..5 * nn];
-    let (gain, rest) = gains.split_at(nn);
-    let (ks, rest) = rest.split_at(nn);
+    let (gain, rest) = weights[..4 * nn].split_at(nn);
+    let ks = &ks[..nn];
     let (h1, rest) = rest.split_at(nn);
     let (h2, jw) = rest.split_at(nn);
     ts.fill([0.0; LANES]);
