@@ -586,8 +586,8 @@ impl BlockLanes {
 }
 
 /// The joint work of up to [`LANES`] robots of one lane class in a block
-/// (the spare lanes' register files repeat the last robot's; they are not
-/// computed).
+/// (the spare lanes' constants and gains repeat the last robot's; they are
+/// not computed).
 struct LaneWork {
     /// The robots, block-local indices (1 to [`LANES`] of them).
     members: Vec<usize>,
