@@ -23,7 +23,8 @@
 //! lane solve, each lane with exactly its robot's operations (so the same
 //! values), the interpreter's dispatch shared and the lanes' divisions
 //! overlapped, and a lane of fewer robots computing only theirs; such
-//! robots keep no register file of their own.
+//! robots keep no register file of their own, and their lane only its
+//! models' constants: the models run in one register file per block.
 
 use std::sync::Arc;
 
@@ -252,6 +253,10 @@ struct Parts<'a> {
     d: &'a mut [f64],
     /// z = H1 e + H2 sum(e_i - e_j) + J tau_s (eq. 7), only with outputs.
     z: &'a mut [f64],
+    /// A copy of the robot's beta (n x n), right after the vectors a robot
+    /// evaluated in a lane uses (all those before it): such a robot's step
+    /// touches one contiguous run of its values.
+    beta: &'a mut [f64],
     rhs: &'a mut [f64],
     c: &'a mut [f64],
     ch: &'a mut [f64],
@@ -262,10 +267,9 @@ struct Parts<'a> {
     /// Scratch for A^ - A and B^ - B (differences first, so identical
     /// models give d = 0 exactly).
     dm: &'a mut [f64],
-    /// Copies of the robot's gains K, beta, Ks, H1, H2, J (so the hot path
+    /// Copies of the robot's gains K, Ks, H1, H2, J (so the hot path
     /// reads them from this block, not from six allocations of the spec).
     k: &'a mut [f64],
-    beta: &'a mut [f64],
     ks: &'a mut [f64],
     h1: &'a mut [f64],
     h2: &'a mut [f64],
@@ -277,7 +281,8 @@ const VECTORS: usize = 18;
 const MATRICES: usize = 11;
 
 /// Where the vectors read outside the closed loop sit in
-/// [`RobotWork::values`] (their rank among the vectors of [`Parts`]).
+/// [`RobotWork::values`] (their rank among the vectors of [`Parts`], all
+/// of them before its first matrix).
 const X: usize = 0;
 const DX: usize = 1;
 const XBAR: usize = 2;
@@ -320,6 +325,7 @@ impl<'a> Parts<'a> {
             w: take(n),
             d: take(n),
             z: take(n),
+            beta: take(nn),
             rhs: take(n),
             c: take(n),
             ch: take(n),
@@ -329,7 +335,6 @@ impl<'a> Parts<'a> {
             bh: take(nn),
             dm: take(nn),
             k: take(nn),
-            beta: take(nn),
             ks: take(nn),
             h1: take(nn),
             h2: take(nn),
@@ -520,6 +525,10 @@ fn robots_per_block(robots: usize, threads: usize) -> usize {
 /// or alone in theirs).
 struct BlockLanes {
     lanes: Vec<LaneWork>,
+    /// The distinct weights of the block's lanes ([`LaneWeights`]): the
+    /// lanes of robots with equal K, H1, H2, J (a fleet's, usually) read
+    /// one copy of them.
+    weights: Vec<LaneWeights>,
     /// The lanes' scratch (one lane at a time).
     scratch: LaneScratch,
     /// Block-local indices, ascending.
@@ -543,20 +552,28 @@ impl BlockLanes {
                 None => single.push(k),
             }
         }
-        let mut lanes = Vec::new();
+        let (mut lanes, mut weights) = (Vec::new(), Vec::new());
         for group in classes
             .iter()
             .flat_map(|(_, members)| members.chunks(LANES))
         {
             match (group, block[group[0]].pair.as_ref()) {
-                ([_, _, ..], Some(pair)) => lanes.push(LaneWork::new(n, pair, group, block)),
+                ([_, _, ..], Some(pair)) => {
+                    lanes.push(LaneWork::new(n, pair, group, block, &mut weights))
+                }
                 _ => single.extend_from_slice(group),
             }
         }
         single.sort_unstable();
+        let registers = lanes
+            .iter()
+            .map(|lane| lane.pair.lane_registers())
+            .max()
+            .unwrap_or(0);
         BlockLanes {
             lanes,
-            scratch: LaneScratch::new(n),
+            weights,
+            scratch: LaneScratch::new(n, registers),
             single,
             failed: false,
         }
@@ -569,8 +586,8 @@ impl BlockLanes {
 }
 
 /// The joint work of up to [`LANES`] robots of one lane class in a block
-/// (the spare lanes' register files repeat the last robot's; they are not
-/// computed).
+/// (the spare lanes' constants and gains repeat the last robot's; they are
+/// not computed).
 struct LaneWork {
     /// The robots, block-local indices (1 to [`LANES`] of them).
     members: Vec<usize>,
@@ -578,14 +595,27 @@ struct LaneWork {
     pair: Arc<dyn ManipulatorPair>,
     /// The robots' disturbances (here, not read from the robots' specs).
     disturbances: Vec<Option<Arc<dyn Disturbance>>>,
-    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]).
+    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]:
+    /// their constants; the rest of their evaluation is in the block's
+    /// [`LaneScratch::registers`]).
     models: LaneWorkspace,
-    /// The robots' K, Ks, H1, H2, J (n x n each, column-major).
-    gains: Vec<Lane>,
+    /// The robots' Ks (n x n, column-major).
+    ks: Vec<Lane>,
+    /// Which of its block's [`BlockLanes::weights`] holds the robots' K,
+    /// H1, H2, J.
+    weights: usize,
 }
 
-/// The values of one lane evaluation, reused by a block's lanes.
+/// The K, H1, H2, J (n x n each, column-major, in that order) of the robots
+/// of a lane, a value per lane.
+type LaneWeights = Vec<Lane>;
+
+/// The values of one lane evaluation, reused by a block's lanes (so they
+/// stay in the first-level cache while the lanes' own data streams past).
 struct LaneScratch {
+    /// The register file the lanes' models evaluate in
+    /// ([`ManipulatorPair::lane_registers`], the longest of the block's).
+    registers: Vec<Lane>,
     /// The models' inputs: x then x', a value per lane.
     inputs: Vec<Lane>,
     /// The models' outputs: the plant's A, B, C, then the model's.
@@ -600,9 +630,10 @@ struct LaneScratch {
 }
 
 impl LaneScratch {
-    fn new(n: usize) -> LaneScratch {
+    fn new(n: usize, registers: usize) -> LaneScratch {
         let lanes = |len: usize| vec![[0.0; LANES]; len];
         LaneScratch {
+            registers: lanes(registers),
             inputs: lanes(2 * n),
             outputs: lanes(2 * (2 * n * n + n)),
             vectors: lanes(LANE_VECTORS * n),
@@ -617,12 +648,14 @@ const LANE_VECTORS: usize = 10;
 
 impl LaneWork {
     /// The lane work of the robots `members` of `block` (block-local
-    /// indices, at most [`LANES`], with pairs of `pair`'s lane class).
+    /// indices, at most [`LANES`], with pairs of `pair`'s lane class); its
+    /// weights are found in, or added to, the block's `weights`.
     fn new(
         n: usize,
         pair: &Arc<dyn ManipulatorPair>,
         members: &[usize],
         block: &[RobotSpec],
+        weights: &mut Vec<LaneWeights>,
     ) -> LaneWork {
         let files: Vec<Workspace> = members
             .iter()
@@ -637,22 +670,32 @@ impl LaneWork {
         let specs: [&RobotSpec; LANES] =
             std::array::from_fn(|l| &block[members[l.min(members.len() - 1)]]);
         let nn = n * n;
-        fn gains_of(r: &RobotSpec) -> [&DMatrix<f64>; 5] {
-            [&r.k, &r.ks, &r.h1, &r.h2, &r.j]
-        }
-        let gains = (0..5)
-            .flat_map(|g| {
-                (0..nn).map(move |k| {
-                    std::array::from_fn(|l| {
-                        gains_of(specs[l])[g]
-                            .as_slice()
-                            .get(k)
-                            .copied()
-                            .unwrap_or(f64::NAN)
+        let lanes_of = |gains: &[fn(&RobotSpec) -> &DMatrix<f64>]| -> Vec<Lane> {
+            gains
+                .iter()
+                .flat_map(|gain| {
+                    (0..nn).map(move |k| {
+                        std::array::from_fn(|l| {
+                            gain(specs[l])
+                                .as_slice()
+                                .get(k)
+                                .copied()
+                                .unwrap_or(f64::NAN)
+                        })
                     })
                 })
-            })
-            .collect();
+                .collect()
+        };
+        let own = lanes_of(&[|r| &r.k, |r| &r.h1, |r| &r.h2, |r| &r.j]);
+        let bits =
+            |w: &LaneWeights| -> Vec<u64> { w.iter().flatten().map(|v| v.to_bits()).collect() };
+        let index = match weights.iter().position(|w| bits(w) == bits(&own)) {
+            Some(index) => index,
+            None => {
+                weights.push(own);
+                weights.len() - 1
+            }
+        };
         LaneWork {
             members: members.to_vec(),
             pair: Arc::clone(pair),
@@ -661,7 +704,8 @@ impl LaneWork {
                 .map(|&k| block[k].disturbance.clone())
                 .collect(),
             models: pair.lane_workspace(files),
-            gains,
+            ks: lanes_of(&[|r| &r.ks]),
+            weights: index,
         }
     }
 }
@@ -1073,20 +1117,22 @@ fn block_dynamics(
     }
     let BlockLanes {
         lanes: list,
+        weights,
         scratch,
         ..
     } = lanes;
     for lane in list.iter_mut() {
+        let weights = &weights[lane.weights][..];
         // only as many lanes as the lane has robots are computed
         match lane.members.len() {
             ..=2 => with_joints!(n, |n| lane_dynamics_n::<2>(
-                n, work, lane, scratch, robots, sync, t, outputs, dy
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
             3 => with_joints!(n, |n| lane_dynamics_n::<3>(
-                n, work, lane, scratch, robots, sync, t, outputs, dy
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
             _ => with_joints!(n, |n| lane_dynamics_n::<LANES>(
-                n, work, lane, scratch, robots, sync, t, outputs, dy
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
         }
     }
@@ -1324,6 +1370,7 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     n: usize,
     work: &mut [RobotWork],
     lane: &mut LaneWork,
+    weights: &[Lane],
     scratch: &mut LaneScratch,
     robots: &[RobotSpec],
     sync: bool,
@@ -1337,9 +1384,11 @@ fn lane_dynamics_n<const ACTIVE: usize>(
         pair,
         disturbances,
         models,
-        gains,
+        ks,
+        ..
     } = lane;
     let LaneScratch {
+        registers,
         inputs,
         outputs: abc,
         vectors,
@@ -1388,16 +1437,15 @@ fn lane_dynamics_n<const ACTIVE: usize>(
             dist[j] = lane_of(W, j);
         }
     }
-    pair.eval_lanes_with(models, ACTIVE, inputs, abc);
+    pair.eval_lanes_with(models, registers, ACTIVE, inputs, abc);
     let (e, q, qd, diff, dist) = (&*e, &*q, &*qd, &*diff, &*dist);
     let (plant, model) = abc.split_at(m);
     let (pa, rest) = plant.split_at(nn);
     let (pb, pc) = rest.split_at(nn);
     let (ah, rest) = model.split_at(nn);
     let (bh, ch) = rest.split_at(nn);
-    let gains = &gains[..5 * nn];
-    let (gain, rest) = gains.split_at(nn);
-    let (ks, rest) = rest.split_at(nn);
+    let (gain, rest) = weights[..4 * nn].split_at(nn);
+    let ks = &ks[..nn];
     let (h1, rest) = rest.split_at(nn);
     let (h2, jw) = rest.split_at(nn);
     ts.fill([0.0; LANES]);
