@@ -29,6 +29,7 @@
 //! [`blas_backend`] selects the BLAS/LAPACK Clarabel's SDP solver calls (by
 //! default the pure-Rust `syncc-lapack` crate); [`stack`] grows the stack on
 //! demand for the recursive walks; [`number`] formats numbers for every text output;
+//! [`json`] pretty-prints the JSON outputs;
 //! [`random`] turns seeds into reproducible streams (fleet draws, random
 //! graphs, campaign plants). [`campaign`] runs a scenario's `sweep` and
 //! `montecarlo` cases, each a pure function of (scenario, case index), and
@@ -61,6 +62,7 @@ pub mod check;
 pub mod diag;
 pub mod format;
 pub mod ir;
+pub mod json;
 pub mod linalg;
 pub mod lmi;
 pub mod models;

@@ -289,19 +289,12 @@ impl JsonFrame {
     /// report with `simulation` as its simulation's part.
     pub fn complete(self, simulation: &Comparison) -> String {
         let value = serde_json::to_value(simulation).unwrap_or_default();
-        let part = serde_json::to_string_pretty(&value).unwrap_or_else(|_| "null".to_owned());
-        // Pretty-printed one level down, each of its lines but the first
-        // is indented by two more spaces.
-        let mut json = String::with_capacity(self.text.len() + part.len() + part.len() / 8);
+        let mut part = String::new();
+        // Pretty-printed one level down, as a top-level key's value.
+        crate::json::push_pretty(&mut part, &value, 1);
+        let mut json = String::with_capacity(self.text.len() + part.len());
         json.push_str(&self.text[..self.at]);
-        let mut lines = part.split('\n');
-        if let Some(first) = lines.next() {
-            json.push_str(first);
-        }
-        for line in lines {
-            json.push_str("\n  ");
-            json.push_str(line);
-        }
+        json.push_str(&part);
         json.push_str(&self.text[self.at..]);
         json
     }
@@ -392,7 +385,7 @@ struct SummarisedLmi {
 
 /// Pretty-printed JSON with a final newline (a JSON value always prints).
 pub fn pretty_json(value: &serde_json::Value) -> String {
-    serde_json::to_string_pretty(value).unwrap_or_else(|_| "null".to_owned()) + "\n"
+    crate::json::pretty_text(value)
 }
 
 /// A file of the report folder.

@@ -79,7 +79,9 @@ pub fn vertices_text(prepared: &Prepared, chosen: &[usize]) -> String {
 
 /// JSON with a trailing newline-free pretty form.
 pub fn pretty(value: &serde_json::Value) -> String {
-    serde_json::to_string_pretty(value).unwrap_or_else(|_| "null".to_owned())
+    let mut text = String::new();
+    syncc::json::push_pretty(&mut text, value, 0);
+    text
 }
 
 /// What `syncc lmi` was asked for.

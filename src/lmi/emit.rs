@@ -287,7 +287,7 @@ fn tree(view: impl Serialize) -> Value {
 /// A view as pretty-printed JSON with a final newline, the text of
 /// `crate::report::pretty_json` of its tree.
 fn pretty_text(view: impl Serialize) -> String {
-    serde_json::to_string_pretty(&view).unwrap_or_else(|_| "null".to_owned()) + "\n"
+    crate::json::pretty_text(&view)
 }
 
 /// JSON value of one stage (schema: `docs/lmi-format.md`).
