@@ -2,12 +2,29 @@
 //! diagnostics): fixed decimals for ordinary magnitudes, and exponent
 //! notation where fixed decimals would mislead — a nonzero number that
 //! would print as `0.0000`, or a huge one spelled out digit by digit; and
-//! [`push_exponent`], std's `{:.P$e}` without `core::fmt` for the bulk
-//! outputs.
+//! [`push_exponent`], [`push_exponent_aligned`] and [`push_unsigned`],
+//! std's `{:.P$e}`, `{:>W.P$e}` and `{}` of an integer without `core::fmt`
+//! for the bulk outputs.
 
 mod exponent;
 
-pub use exponent::push_exponent;
+pub use exponent::{push_exponent, push_exponent_aligned};
+
+/// Appends `n` as `format!("{n}")` writes it.
+pub fn push_unsigned(out: &mut String, n: usize) {
+    let mut digits = [b'0'; 20];
+    let mut start = digits.len();
+    let mut rest = n;
+    loop {
+        start -= 1;
+        digits[start] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+        if rest == 0 {
+            break;
+        }
+    }
+    out.extend(digits[start..].iter().map(|&digit| char::from(digit)));
+}
 
 /// Magnitudes at or above this print in exponent notation.
 const HUGE: f64 = 1e12;
@@ -73,6 +90,25 @@ pub fn short(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unsigned_integers_print_as_std_writes_them() {
+        let mut text = String::new();
+        let mut expected = String::new();
+        let mut n = 1usize;
+        for v in [0, 1, 9, 10, 99, 100, 12345, usize::MAX - 1, usize::MAX] {
+            push_unsigned(&mut text, v);
+            expected.push_str(&format!("{v},"));
+            text.push(',');
+        }
+        while let Some(next) = n.checked_mul(3) {
+            push_unsigned(&mut text, next - 1);
+            expected.push_str(&format!("{},", next - 1));
+            text.push(',');
+            n = next;
+        }
+        assert_eq!(text, expected);
+    }
 
     #[test]
     fn ordinary_values_print_with_fixed_decimals() {

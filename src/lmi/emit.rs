@@ -12,13 +12,18 @@ use serde_json::Value;
 use super::error::LmiError;
 use super::program::{LmiProgram, StageGoal, StageProgram};
 use super::standard::{standard_form, BlockKind, StandardForm, StdBlock};
+use crate::number::{push_exponent_aligned, push_unsigned};
 
+/// Each row of `m` on a line of its own: `indent[`, every entry as
+/// `{:>14.6e}` (negative zeros as zeros), ` ]`.
 fn write_matrix(o: &mut String, indent: &str, m: &DMatrix<f64>) {
     for i in 0..m.nrows() {
-        let row: Vec<String> = (0..m.ncols())
-            .map(|j| format!("{:>14.6e}", m[(i, j)] + 0.0))
-            .collect();
-        let _ = writeln!(o, "{indent}[{} ]", row.join(""));
+        o.push_str(indent);
+        o.push('[');
+        for j in 0..m.ncols() {
+            push_exponent_aligned(o, m[(i, j)] + 0.0, 6, 14);
+        }
+        o.push_str(" ]\n");
     }
 }
 
@@ -30,41 +35,41 @@ fn stage_title(stage: &StageProgram) -> &'static str {
     }
 }
 
-/// Stable, readable text of one stage.
-pub fn stage_text(stage: &StageProgram) -> String {
-    let mut o = String::new();
+/// Appends `items` separated by `separator`.
+fn push_joined<'a>(o: &mut String, items: impl IntoIterator<Item = &'a str>, separator: &str) {
+    for (n, item) in items.into_iter().enumerate() {
+        if n > 0 {
+            o.push_str(separator);
+        }
+        o.push_str(item);
+    }
+}
+
+/// Appends the text of one stage ([`stage_text`]).
+fn write_stage(o: &mut String, stage: &StageProgram) {
     let _ = writeln!(o, "robot {}, {}", stage.robot, stage_title(stage));
     let _ = writeln!(o, "goal: {}", stage.goal.describe());
-    let names: Vec<&str> = stage.unknowns.iter().map(|u| u.name.as_str()).collect();
-    let _ = writeln!(o, "unknowns ({}): {}", names.len(), names.join(" "));
+    let _ = write!(o, "unknowns ({}): ", stage.unknowns.len());
+    push_joined(o, stage.unknowns.iter().map(|u| u.name.as_str()), " ");
+    o.push('\n');
     for (name, m) in &stage.fixed {
         let _ = writeln!(o, "fixed {name}:");
-        write_matrix(&mut o, "  ", m);
+        write_matrix(o, "  ", m);
     }
     for (l, lmi) in stage.lmis.iter().enumerate() {
-        let atoms: Vec<String> = lmi
-            .atom_values
-            .iter()
-            .map(|(a, v)| format!("{a}={:.6e}", v + 0.0))
-            .collect();
-        let at = if atoms.is_empty() {
-            String::new()
-        } else {
-            format!(" at {}", atoms.join(" "))
-        };
-        let small = match lmi.small_form_of {
-            Some(degree) => format!(" small form for degree {degree}"),
-            None => String::new(),
-        };
-        let bound = match lmi.sense {
-            super::program::Sense::Le => format!("<= -{:.6e} I", lmi.margin),
-            super::program::Sense::Ge => format!(">= {:.6e} I", lmi.margin),
-        };
-        let _ = writeln!(
+        let _ = write!(o, "lmi {}: eq {}", l + 1, lmi.label());
+        for (n, (atom, value)) in lmi.atom_values.iter().enumerate() {
+            o.push_str(if n == 0 { " at " } else { " " });
+            o.push_str(atom);
+            o.push('=');
+            push_exponent_aligned(o, value + 0.0, 6, 0);
+        }
+        if let Some(degree) = lmi.small_form_of {
+            let _ = write!(o, " small form for degree {degree}");
+        }
+        let _ = write!(
             o,
-            "lmi {}: eq {}{at}{small}; {}x{} = {}x{} blocks of {}x{}; F(x) {bound}",
-            l + 1,
-            lmi.label(),
+            "; {}x{} = {}x{} blocks of {}x{}; F(x) ",
             lmi.size(),
             lmi.size(),
             lmi.blocks,
@@ -72,8 +77,13 @@ pub fn stage_text(stage: &StageProgram) -> String {
             lmi.block_size,
             lmi.block_size
         );
-        let _ = writeln!(o, "  F0:");
-        write_matrix(&mut o, "    ", &lmi.f0);
+        o.push_str(match lmi.sense {
+            super::program::Sense::Le => "<= -",
+            super::program::Sense::Ge => ">= ",
+        });
+        push_exponent_aligned(o, lmi.margin, 6, 0);
+        o.push_str(" I\n  F0:\n");
+        write_matrix(o, "    ", &lmi.f0);
         for (k, fk) in &lmi.coeffs {
             let name = stage
                 .unknowns
@@ -81,19 +91,24 @@ pub fn stage_text(stage: &StageProgram) -> String {
                 .map(|u| u.name.as_str())
                 .unwrap_or("?");
             let _ = writeln!(o, "  F[{name}]:");
-            write_matrix(&mut o, "    ", fk);
+            write_matrix(o, "    ", fk);
         }
     }
+}
+
+/// Stable, readable text of one stage.
+pub fn stage_text(stage: &StageProgram) -> String {
+    let mut o = String::new();
+    write_stage(&mut o, stage);
     o
 }
 
-/// Stable, readable text of a robot's program (both stages).
-pub fn program_text(p: &LmiProgram) -> String {
-    let mut o = String::new();
+/// Appends the text of a robot's program ([`program_text`]).
+fn write_program(o: &mut String, p: &LmiProgram) {
     let _ = writeln!(o, "# syncc LMI program, robot {}", p.robot);
-    o.push_str(&stage_text(&p.stage1));
+    write_stage(o, &p.stage1);
     match &p.stage2 {
-        Some(s) => o.push_str(&stage_text(s)),
+        Some(s) => write_stage(o, s),
         None => {
             let _ = writeln!(
                 o,
@@ -102,6 +117,12 @@ pub fn program_text(p: &LmiProgram) -> String {
             );
         }
     }
+}
+
+/// Stable, readable text of a robot's program (both stages).
+pub fn program_text(p: &LmiProgram) -> String {
+    let mut o = String::new();
+    write_program(&mut o, p);
     o
 }
 
@@ -305,15 +326,13 @@ pub fn program_json(p: &LmiProgram) -> Value {
 pub fn stage_sdpa(stage: &StageProgram) -> String {
     let form = standard_form(stage);
     let mut o = String::new();
-    let names: Vec<&str> = stage.unknowns.iter().map(|u| u.name.as_str()).collect();
-    let _ = writeln!(
+    let _ = write!(
         o,
-        "\"syncc robot {} stage {}: x = ({}); {}",
-        stage.robot,
-        stage.stage,
-        names.join(", "),
-        stage.goal.describe()
+        "\"syncc robot {} stage {}: x = (",
+        stage.robot, stage.stage
     );
+    push_joined(&mut o, stage.unknowns.iter().map(|u| u.name.as_str()), ", ");
+    let _ = writeln!(o, "); {}", stage.goal.describe());
     for (b, lmi) in stage.lmis.iter().enumerate() {
         let _ = writeln!(o, "* block {}: eq {}", b + 1, lmi.label());
     }
@@ -322,17 +341,22 @@ pub fn stage_sdpa(stage: &StageProgram) -> String {
     }
     let _ = writeln!(o, "{}", form.nvars());
     let _ = writeln!(o, "{}", form.blocks.len());
-    let sizes: Vec<String> = form
-        .blocks
-        .iter()
-        .map(|b| match b.kind {
-            BlockKind::Psd => format!("{}", b.size()),
-            BlockKind::Diag => format!("-{}", b.size()),
-        })
-        .collect();
-    let _ = writeln!(o, "{}", sizes.join(" "));
-    let c: Vec<String> = form.c.iter().map(|v| format!("{v:.16e}")).collect();
-    let _ = writeln!(o, "{}", c.join(" "));
+    for (n, b) in form.blocks.iter().enumerate() {
+        let separator = if n > 0 { " " } else { "" };
+        let sign = match b.kind {
+            BlockKind::Psd => "",
+            BlockKind::Diag => "-",
+        };
+        let _ = write!(o, "{separator}{sign}{}", b.size());
+    }
+    o.push('\n');
+    for (n, &v) in form.c.iter().enumerate() {
+        if n > 0 {
+            o.push(' ');
+        }
+        push_exponent_aligned(&mut o, v, 16, 0);
+    }
+    o.push('\n');
     for mat in 0..=form.nvars() {
         for (b, blk) in form.blocks.iter().enumerate() {
             let m = if mat == 0 { &blk.f0 } else { &blk.fi[mat - 1] };
@@ -344,7 +368,12 @@ pub fn stage_sdpa(stage: &StageProgram) -> String {
                     }
                     let v = m[(i, j)];
                     if v != 0.0 {
-                        let _ = writeln!(o, "{mat} {} {} {} {v:.16e}", b + 1, i + 1, j + 1);
+                        for index in [mat, b + 1, i + 1, j + 1] {
+                            push_unsigned(&mut o, index);
+                            o.push(' ');
+                        }
+                        push_exponent_aligned(&mut o, v, 16, 0);
+                        o.push('\n');
                     }
                 }
             }
@@ -365,11 +394,14 @@ pub fn program_sdpa(p: &LmiProgram) -> Vec<(u8, String)> {
 /// The text of several robots' programs (`lmi.txt`, `syncc lmi`), in the
 /// given order, separated by blank lines.
 pub fn programs_text<P: Borrow<LmiProgram>>(programs: &[P]) -> String {
-    programs
-        .iter()
-        .map(|p| program_text(p.borrow()))
-        .collect::<Vec<_>>()
-        .join("\n")
+    let mut o = String::new();
+    for (n, p) in programs.iter().enumerate() {
+        if n > 0 {
+            o.push('\n');
+        }
+        write_program(&mut o, p.borrow());
+    }
+    o
 }
 
 /// `{"robots": [...]}` of several robots' programs (`syncc lmi --format
@@ -435,7 +467,7 @@ pub fn problems_text(problems: &[ProblemPrograms<'_>], source: &str) -> String {
         );
         match p.program {
             Some(program) => {
-                o.push_str(&program_text(program));
+                write_program(&mut o, program);
                 o.push('\n');
             }
             None => {

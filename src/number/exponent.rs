@@ -1,6 +1,7 @@
 //! `{:.P$e}` without `core::fmt`: the same bytes as std's exponent notation
 //! with `P` decimals, for every `f64`, at a fraction of the cost (the
-//! trajectory CSV writes tens of thousands of `{:.9e}` fields per run).
+//! trajectory CSV writes tens of thousands of `{:.9e}` fields per run, the
+//! LMI text and SDPA files thousands of `{:>14.6e}` and `{:.16e}`).
 //!
 //! Std prints the exact binary value rounded to `P + 1` significant digits,
 //! ties to even. Here that value is scaled by a power of ten in exact
@@ -8,8 +9,8 @@
 //! `m 5^q 2^(k+q)` (or `m 2^(k-p) / 5^p` for `q = -p`), so the integer part
 //! and the remainder's comparison with one half are exact. A value whose
 //! product does not fit 128 bits (magnitudes outside about `1e-22 ..
-//! 1e40` for 9 decimals, `1e-15 .. 1e40` for 16), zero and the non-finite
-//! values are handed to std itself.
+//! 1e40` for 9 decimals, `1e-15 .. 1e40` for 16) and the non-finite values
+//! are handed to std itself.
 
 use std::cmp::Ordering;
 use std::io::Write as _;
@@ -54,16 +55,64 @@ const DIGIT_PAIRS: [u8; 200] = {
     table
 };
 
+/// The longest text the integer path writes: a sign, the first digit, the
+/// point, [`MAX_DECIMALS`] decimals, `e`, the exponent's sign and three
+/// digits.
+const MAX_LEN: usize = MAX_DECIMALS + 8;
+
 /// Appends `v` as `format!("{v:.decimals$e}")` writes it.
 pub fn push_exponent(out: &mut Vec<u8>, v: f64, decimals: usize) {
-    let Some((significand, exponent)) = digits(v.abs(), decimals) else {
+    match exponent_text(v, decimals) {
+        Some((text, len)) => out.extend_from_slice(&text[..len]),
         // Writing to a `Vec` cannot fail.
-        let _ = write!(out, "{v:.decimals$e}");
-        return;
+        None => {
+            let _ = write!(out, "{v:.decimals$e}");
+        }
+    }
+}
+
+/// Appends `v` as `format!("{v:>width$.decimals$e}")` writes it: the text
+/// of [`push_exponent`], right-aligned in `width` columns.
+pub fn push_exponent_aligned(out: &mut String, v: f64, decimals: usize, width: usize) {
+    let text = exponent_text(v, decimals);
+    match text
+        .as_ref()
+        .map(|(text, len)| std::str::from_utf8(&text[..*len]))
+    {
+        Some(Ok(text)) => {
+            out.extend(std::iter::repeat_n(' ', width.saturating_sub(text.len())));
+            out.push_str(text);
+        }
+        // The integer path's text is ASCII; std writes what it does not serve.
+        _ => {
+            use std::fmt::Write as _;
+            // Writing to a `String` cannot fail.
+            let _ = write!(out, "{v:>width$.decimals$e}");
+        }
+    }
+}
+
+/// `v`'s `{:.decimals$e}` text and its length, or `None` where the integer
+/// path does not serve it (std formats those). Inlined into its two
+/// callers, as [`digits`] and [`scaled`] are (the CSV's hot path).
+#[inline(always)]
+fn exponent_text(v: f64, decimals: usize) -> Option<([u8; MAX_LEN], usize)> {
+    let (significand, exponent) = if v == 0.0 && decimals <= MAX_DECIMALS {
+        (0, 0)
+    } else {
+        digits(v.abs(), decimals)?
     };
-    // The significand's decimals + 1 digits, most significant first.
-    let mut text = [b'0'; MAX_DECIMALS + 1];
-    let mut end = decimals + 1;
+    // All zeros: the digits of a zero's significand are left as they are.
+    let mut text = [b'0'; MAX_LEN];
+    let mut len = 0;
+    if v.is_sign_negative() {
+        text[0] = b'-';
+        len = 1;
+    }
+    // The significand's decimals + 1 digits, most significant first, at
+    // text[len + 1..]; then the first digit moves before the point.
+    let first = len;
+    let mut end = len + 2 + decimals;
     let mut rest = significand;
     while rest >= 100 {
         let pair = 2 * (rest % 100) as usize;
@@ -77,32 +126,38 @@ pub fn push_exponent(out: &mut Vec<u8>, v: f64, decimals: usize) {
     } else {
         text[end - 1] = b'0' + rest as u8;
     }
-    if v.is_sign_negative() {
-        out.push(b'-');
-    }
-    out.push(text[0]);
+    text[first] = text[first + 1];
+    len = first + 1;
     if decimals > 0 {
-        out.push(b'.');
-        out.extend_from_slice(&text[1..=decimals]);
+        text[len] = b'.';
+        len += 1 + decimals;
     }
-    out.push(b'e');
+    text[len] = b'e';
+    len += 1;
     if exponent < 0 {
-        out.push(b'-');
+        text[len] = b'-';
+        len += 1;
     }
     let power = exponent.unsigned_abs() as usize;
     if power >= 100 {
-        out.push(b'0' + (power / 100) as u8);
-        out.extend_from_slice(&DIGIT_PAIRS[2 * (power % 100)..2 * (power % 100) + 2]);
+        text[len] = b'0' + (power / 100) as u8;
+        text[len + 1..len + 3]
+            .copy_from_slice(&DIGIT_PAIRS[2 * (power % 100)..2 * (power % 100) + 2]);
+        len += 3;
     } else if power >= 10 {
-        out.extend_from_slice(&DIGIT_PAIRS[2 * power..2 * power + 2]);
+        text[len..len + 2].copy_from_slice(&DIGIT_PAIRS[2 * power..2 * power + 2]);
+        len += 2;
     } else {
-        out.push(b'0' + power as u8);
+        text[len] = b'0' + power as u8;
+        len += 1;
     }
+    Some((text, len))
 }
 
 /// The `decimals + 1` significant digits of the positive finite `a`
 /// (correctly rounded, ties to even) and its decimal exponent, or `None`
 /// where the exact integer arithmetic does not fit (std formats those).
+#[inline(always)]
 fn digits(a: f64, decimals: usize) -> Option<(u64, i32)> {
     if !a.is_finite() || a == 0.0 || decimals > MAX_DECIMALS {
         return None;
@@ -148,6 +203,7 @@ fn digits(a: f64, decimals: usize) -> Option<(u64, i32)> {
 
 /// `m 2^k 10^q`: its integer part and how the fraction compares with one
 /// half, exactly, or `None` when it does not fit 128 bits.
+#[inline(always)]
 fn scaled(m: u64, k: i32, q: i32) -> Option<(u128, Ordering)> {
     let m = u128::from(m);
     if q >= 0 {
@@ -227,6 +283,16 @@ mod tests {
                 v.to_bits()
             );
             compared += 1;
+            for width in [0, 14] {
+                let mut aligned = String::new();
+                push_exponent_aligned(&mut aligned, v, decimals, width);
+                assert_eq!(
+                    aligned,
+                    format!("{v:>width$.decimals$e}"),
+                    "{v:?} ({:#018x}) with {decimals} decimals in {width} columns",
+                    v.to_bits()
+                );
+            }
         }
         compared
     }
