@@ -289,13 +289,11 @@ impl JsonFrame {
     /// report with `simulation` as its simulation's part.
     pub fn complete(self, simulation: &Comparison) -> String {
         let value = serde_json::to_value(simulation).unwrap_or_default();
-        let mut part = String::new();
+        let mut json = self.text;
+        let after = json.split_off(self.at);
         // Pretty-printed one level down, as a top-level key's value.
-        crate::json::push_pretty(&mut part, &value, 1);
-        let mut json = String::with_capacity(self.text.len() + part.len());
-        json.push_str(&self.text[..self.at]);
-        json.push_str(&part);
-        json.push_str(&self.text[self.at..]);
+        crate::json::push_pretty(&mut json, &value, 1);
+        json.push_str(&after);
         json
     }
 }

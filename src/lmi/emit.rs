@@ -35,14 +35,24 @@ fn stage_title(stage: &StageProgram) -> &'static str {
     }
 }
 
-/// Appends `items` separated by `separator`.
-fn push_joined<'a>(o: &mut String, items: impl IntoIterator<Item = &'a str>, separator: &str) {
+/// Appends each of `items` with `write`, `separator` between them.
+fn push_separated<T>(
+    o: &mut String,
+    items: impl IntoIterator<Item = T>,
+    separator: &str,
+    mut write: impl FnMut(&mut String, T),
+) {
     for (n, item) in items.into_iter().enumerate() {
         if n > 0 {
             o.push_str(separator);
         }
-        o.push_str(item);
+        write(o, item);
     }
+}
+
+/// Appends the unknowns' names separated by `separator`.
+fn push_names(o: &mut String, stage: &StageProgram, separator: &str) {
+    push_separated(o, &stage.unknowns, separator, |o, u| o.push_str(&u.name));
 }
 
 /// Appends the text of one stage ([`stage_text`]).
@@ -50,7 +60,7 @@ fn write_stage(o: &mut String, stage: &StageProgram) {
     let _ = writeln!(o, "robot {}, {}", stage.robot, stage_title(stage));
     let _ = writeln!(o, "goal: {}", stage.goal.describe());
     let _ = write!(o, "unknowns ({}): ", stage.unknowns.len());
-    push_joined(o, stage.unknowns.iter().map(|u| u.name.as_str()), " ");
+    push_names(o, stage, " ");
     o.push('\n');
     for (name, m) in &stage.fixed {
         let _ = writeln!(o, "fixed {name}:");
@@ -331,7 +341,7 @@ pub fn stage_sdpa(stage: &StageProgram) -> String {
         "\"syncc robot {} stage {}: x = (",
         stage.robot, stage.stage
     );
-    push_joined(&mut o, stage.unknowns.iter().map(|u| u.name.as_str()), ", ");
+    push_names(&mut o, stage, ", ");
     let _ = writeln!(o, "); {}", stage.goal.describe());
     for (b, lmi) in stage.lmis.iter().enumerate() {
         let _ = writeln!(o, "* block {}: eq {}", b + 1, lmi.label());
@@ -341,21 +351,16 @@ pub fn stage_sdpa(stage: &StageProgram) -> String {
     }
     let _ = writeln!(o, "{}", form.nvars());
     let _ = writeln!(o, "{}", form.blocks.len());
-    for (n, b) in form.blocks.iter().enumerate() {
-        let separator = if n > 0 { " " } else { "" };
-        let sign = match b.kind {
-            BlockKind::Psd => "",
-            BlockKind::Diag => "-",
-        };
-        let _ = write!(o, "{separator}{sign}{}", b.size());
-    }
-    o.push('\n');
-    for (n, &v) in form.c.iter().enumerate() {
-        if n > 0 {
-            o.push(' ');
+    push_separated(&mut o, &form.blocks, " ", |o, b| {
+        if b.kind == BlockKind::Diag {
+            o.push('-');
         }
-        push_exponent_aligned(&mut o, v, 16, 0);
-    }
+        push_unsigned(o, b.size());
+    });
+    o.push('\n');
+    push_separated(&mut o, &form.c, " ", |o, &v| {
+        push_exponent_aligned(o, v, 16, 0)
+    });
     o.push('\n');
     for mat in 0..=form.nvars() {
         for (b, blk) in form.blocks.iter().enumerate() {
@@ -395,12 +400,7 @@ pub fn program_sdpa(p: &LmiProgram) -> Vec<(u8, String)> {
 /// given order, separated by blank lines.
 pub fn programs_text<P: Borrow<LmiProgram>>(programs: &[P]) -> String {
     let mut o = String::new();
-    for (n, p) in programs.iter().enumerate() {
-        if n > 0 {
-            o.push('\n');
-        }
-        write_program(&mut o, p.borrow());
-    }
+    push_separated(&mut o, programs, "\n", |o, p| write_program(o, p.borrow()));
     o
 }
 

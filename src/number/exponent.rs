@@ -74,17 +74,13 @@ pub fn push_exponent(out: &mut Vec<u8>, v: f64, decimals: usize) {
 /// Appends `v` as `format!("{v:>width$.decimals$e}")` writes it: the text
 /// of [`push_exponent`], right-aligned in `width` columns.
 pub fn push_exponent_aligned(out: &mut String, v: f64, decimals: usize, width: usize) {
-    let text = exponent_text(v, decimals);
-    match text
-        .as_ref()
-        .map(|(text, len)| std::str::from_utf8(&text[..*len]))
-    {
-        Some(Ok(text)) => {
-            out.extend(std::iter::repeat_n(' ', width.saturating_sub(text.len())));
-            out.push_str(text);
+    match exponent_text(v, decimals) {
+        // The integer path's text is ASCII: each byte is its char.
+        Some((text, len)) => {
+            out.extend(std::iter::repeat_n(' ', width.saturating_sub(len)));
+            out.extend(text[..len].iter().map(|&byte| char::from(byte)));
         }
-        // The integer path's text is ASCII; std writes what it does not serve.
-        _ => {
+        None => {
             use std::fmt::Write as _;
             // Writing to a `String` cannot fail.
             let _ = write!(out, "{v:>width$.decimals$e}");
