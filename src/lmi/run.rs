@@ -4,6 +4,7 @@
 //! solving returns the programs it was given ([`Solved`]): stage 2 is built
 //! from the H stage 1 returns, inside the solve.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -277,9 +278,10 @@ impl RunLog {
 }
 
 /// Outcome of one synthesis stage.
-struct StageOutcome {
-    /// Final stage program (the one whose point is certified).
-    program: StageProgram,
+struct StageOutcome<'a> {
+    /// Final stage program (the one whose point is certified): the stage's
+    /// first program, borrowed, or the one built after the first phase.
+    program: Cow<'a, StageProgram>,
     /// Its point.
     x: Vec<f64>,
     /// Infeasibility, if proven.
@@ -288,28 +290,28 @@ struct StageOutcome {
     failed: bool,
 }
 
-impl StageOutcome {
+impl<'a> StageOutcome<'a> {
     /// The outcome of a first phase (`min_gamma2`, `max_gain`) that ended
     /// the stage: proven infeasible, or failed.
-    fn stopped(input: &RobotLmiInput, program: StageProgram, raw: RawSolution) -> StageOutcome {
+    fn stopped(input: &RobotLmiInput, program: &'a StageProgram, raw: RawSolution) -> Self {
         let infeasible = (raw.status == RawStatus::PrimalInfeasible)
-            .then(|| explain(input, &program, &raw, None));
+            .then(|| explain(input, program, &raw, None));
         StageOutcome {
             failed: infeasible.is_none(),
             x: raw.x,
-            program,
+            program: Cow::Borrowed(program),
             infeasible,
         }
     }
 }
 
 /// Solve a max-slack program and classify it.
-fn slack_solve(
+fn slack_solve<'a>(
     input: &RobotLmiInput,
-    program: StageProgram,
+    program: Cow<'a, StageProgram>,
     opts: SolveOptions,
     log: &mut RunLog,
-) -> Result<StageOutcome, LmiError> {
+) -> Result<StageOutcome<'a>, LmiError> {
     let (raw, t) = log.solve(&program, UnknownKind::Slack, opts)?;
     let (infeasible, failed) = match raw.status {
         RawStatus::Solved | RawStatus::AlmostSolved if t < 0.0 => (
@@ -330,15 +332,15 @@ fn slack_solve(
 
 /// Stage 1 synthesised from `first` (the program [`stage1_program`] builds):
 /// the outcome and the gamma^2 used.
-fn stage1(
+fn stage1<'a>(
     input: &RobotLmiInput,
-    first: StageProgram,
+    first: &'a StageProgram,
     opts: SolveOptions,
     log: &mut RunLog,
-) -> Result<(StageOutcome, f64), LmiError> {
+) -> Result<(StageOutcome<'a>, f64), LmiError> {
     let mut g2 = input.gamma * input.gamma;
     if input.objective == Objective::MinGamma {
-        let (raw, g) = log.solve(&first, UnknownKind::Gamma2, opts)?;
+        let (raw, g) = log.solve(first, UnknownKind::Gamma2, opts)?;
         match raw.status {
             RawStatus::Solved | RawStatus::AlmostSolved if g.is_finite() => {
                 g2 = g * (1.0 + GAMMA_BACKOFF);
@@ -346,22 +348,22 @@ fn stage1(
             _ => return Ok((StageOutcome::stopped(input, first, raw), g2)),
         }
         let prog = build_stage1(input, Gamma2::Fixed(g2), true)?;
-        return Ok((slack_solve(input, prog, opts, log)?, g2));
+        return Ok((slack_solve(input, Cow::Owned(prog), opts, log)?, g2));
     }
-    Ok((slack_solve(input, first, opts, log)?, g2))
+    Ok((slack_solve(input, Cow::Borrowed(first), opts, log)?, g2))
 }
 
 /// Stage 2 with H fixed, synthesised from `first` (the program
 /// [`stage2_program`] builds).
-fn stage2(
+fn stage2<'a>(
     input: &RobotLmiInput,
     h: &DMatrix<f64>,
-    first: StageProgram,
+    first: &'a StageProgram,
     opts: SolveOptions,
     log: &mut RunLog,
-) -> Result<StageOutcome, LmiError> {
+) -> Result<StageOutcome<'a>, LmiError> {
     if input.objective == Objective::MaxSyncGain {
-        let (raw, s) = log.solve(&first, UnknownKind::Gain, opts)?;
+        let (raw, s) = log.solve(first, UnknownKind::Gain, opts)?;
         let gain = match raw.status {
             RawStatus::Solved | RawStatus::AlmostSolved if s.is_finite() => {
                 GainBound::Fixed(s - GAIN_BACKOFF * s.abs().max(1.0))
@@ -369,9 +371,9 @@ fn stage2(
             _ => return Ok(StageOutcome::stopped(input, first, raw)),
         };
         let prog = build_stage2_in(input, h, gain, true, E19Form::Small)?;
-        return slack_solve(input, prog, opts, log);
+        return slack_solve(input, Cow::Owned(prog), opts, log);
     }
-    slack_solve(input, first, opts, log)
+    slack_solve(input, Cow::Borrowed(first), opts, log)
 }
 
 /// Smallest eigenvalue of the symmetric part of Ks.
@@ -451,17 +453,19 @@ fn solve_stage1(input: &RobotLmiInput, opts: SolveOptions) -> Result<Stage1Resul
         });
     }
     let mut log = RunLog::default();
-    let (out, gamma2) = stage1(input, program.clone(), opts, &mut log)?;
+    let (out, gamma2) = stage1(input, &program, opts, &mut log)?;
     let (checks, shortfall) = certify(&out.program, &out.x)?;
     let all_hold = checks.iter().all(|c| c.holds);
+    let h = h_from(&out.program, &out.x, input.n);
+    let (infeasibility, failed) = (out.infeasible, out.failed);
     Ok(Stage1Result {
         program,
-        h: h_from(&out.program, &out.x, input.n),
+        h,
         gamma2,
         margin20: certified_margin(&checks, shortfall),
         checks,
-        infeasibility: if all_hold { None } else { out.infeasible },
-        failed: !all_hold && out.failed,
+        infeasibility: if all_hold { None } else { infeasibility },
+        failed: !all_hold && failed,
         log,
     })
 }
@@ -499,15 +503,17 @@ fn solve_stage2(
             failed: false,
         });
     }
-    let out = stage2(input, h, program.clone(), opts, log)?;
+    let out = stage2(input, h, &program, opts, log)?;
     let checks = certify_stage(&out.program, &out.x)?;
     let all_hold = checks.iter().all(|c| c.holds);
+    let ks = ks_from(&out.program, &out.x, input.n);
+    let (infeasibility, failed) = (out.infeasible, out.failed);
     Ok(Stage2Result {
         program,
-        ks: ks_from(&out.program, &out.x, input.n),
+        ks,
         checks,
-        infeasibility: if all_hold { None } else { out.infeasible },
-        failed: !all_hold && out.failed,
+        infeasibility: if all_hold { None } else { infeasibility },
+        failed: !all_hold && failed,
     })
 }
 
