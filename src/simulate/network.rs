@@ -280,6 +280,12 @@ struct Parts<'a> {
 const VECTORS: usize = 18;
 const MATRICES: usize = 11;
 
+/// Number of values of a robot's [`Parts`] (n joints).
+#[inline(always)]
+const fn robot_values(n: usize) -> usize {
+    VECTORS * n + MATRICES * n * n
+}
+
 /// Where the vectors read outside the closed loop sit in
 /// [`RobotWork::values`] (their rank among the vectors of [`Parts`], all
 /// of them before its first matrix).
@@ -302,7 +308,9 @@ impl<'a> Parts<'a> {
     /// its parts; inlined, so with a literal `n` the offsets are constants.
     #[inline(always)]
     fn split(values: &'a mut [f64], n: usize) -> Parts<'a> {
-        let mut rest = values;
+        // One bounds check for the whole robot: with a literal `n` every
+        // `take` below then has a constant length and needs none.
+        let mut rest = &mut values[..robot_values(n)];
         let mut take = |len: usize| {
             let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
             rest = tail;
@@ -401,7 +409,7 @@ impl RobotWork {
                 ch: v(),
             }
         });
-        let mut values = vec![0.0; VECTORS * n + MATRICES * n * n];
+        let mut values = vec![0.0; robot_values(n)];
         let parts = Parts::split(&mut values, n);
         for (to, from) in [
             (parts.k, &robot.k),
@@ -710,6 +718,42 @@ impl LaneWork {
     }
 }
 
+/// Runs `$body` with `$k` bound to `$n`, as a literal for the joint counts
+/// of common manipulators (1 to 3, 6, 7), so that the `#[inline(always)]`
+/// kernels it calls are compiled with their loops unrolled and their bounds
+/// checks removed; the arithmetic (and so every value) is the same for any
+/// `n`.
+macro_rules! with_joints {
+    ($n:expr, |$k:ident| $body:expr) => {
+        match $n {
+            1 => {
+                let $k = 1;
+                $body
+            }
+            2 => {
+                let $k = 2;
+                $body
+            }
+            3 => {
+                let $k = 3;
+                $body
+            }
+            6 => {
+                let $k = 6;
+                $body
+            }
+            7 => {
+                let $k = 7;
+                $body
+            }
+            other => {
+                let $k = other;
+                $body
+            }
+        }
+    };
+}
+
 /// Up to this many neighbours per robot on average, a parallel evaluation
 /// is one pass in which each robot recomputes its neighbours' e (a few
 /// operations per neighbour) instead of two passes with a fork-join each.
@@ -865,26 +909,18 @@ impl<'a> ClosedLoop<'a> {
                 .zip(dy.par_chunks_mut(2 * n * block))
                 .enumerate()
                 .for_each(step);
-        } else {
+        } else if self.parallel {
             // Pass 1: errors (eq. 3) and the auxiliary q, q'.
             let errors = |(i, (w, e)): (usize, (&mut RobotWork, &mut [f64]))| {
                 let o = 2 * n * i;
                 robot_errors(w, reference, &y[o..o + 2 * n], e);
             };
-            if self.parallel {
-                self.work
-                    .par_iter_mut()
-                    .zip(self.e_all.par_chunks_mut(n))
-                    .enumerate()
-                    .with_min_len(block)
-                    .for_each(errors);
-            } else {
-                self.work
-                    .iter_mut()
-                    .zip(self.e_all.chunks_mut(n))
-                    .enumerate()
-                    .for_each(errors);
-            }
+            self.work
+                .par_iter_mut()
+                .zip(self.e_all.par_chunks_mut(n))
+                .enumerate()
+                .with_min_len(block)
+                .for_each(errors);
             // Pass 2: coupling, torques and accelerations.
             let e_all = &self.e_all[..];
             let dynamics = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
@@ -894,20 +930,27 @@ impl<'a> ClosedLoop<'a> {
                 }
                 block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
             };
-            if self.parallel {
-                self.work
-                    .par_chunks_mut(block)
-                    .zip(self.blocks.par_iter_mut())
-                    .zip(dy.par_chunks_mut(2 * n * block))
-                    .enumerate()
-                    .for_each(dynamics);
-            } else {
-                self.work
-                    .chunks_mut(block)
-                    .zip(self.blocks.iter_mut())
-                    .zip(dy.chunks_mut(2 * n * block))
-                    .enumerate()
-                    .for_each(dynamics);
+            self.work
+                .par_chunks_mut(block)
+                .zip(self.blocks.par_iter_mut())
+                .zip(dy.par_chunks_mut(2 * n * block))
+                .enumerate()
+                .for_each(dynamics);
+        } else {
+            // The two passes on this thread, the joint count a literal
+            // for both (one dispatch per evaluation, not one per robot).
+            let (work, e_all) = (&mut self.work[..], &mut self.e_all[..]);
+            with_joints!(n, |n| serial_errors_and_coupling_n(
+                n, work, e_all, reference, y, neighbours
+            ));
+            for (c, ((work, lanes), dy)) in self
+                .work
+                .chunks_mut(block)
+                .zip(self.blocks.iter_mut())
+                .zip(dy.chunks_mut(2 * n * block))
+                .enumerate()
+            {
+                block_dynamics(work, lanes, &robots[c * block..], sync, t, outputs, dy);
             }
         }
         let failed = self.blocks.iter().position(|b| b.failed);
@@ -938,42 +981,6 @@ impl<'a> ClosedLoop<'a> {
             bound,
         })
     }
-}
-
-/// Runs `$body` with `$k` bound to `$n`, as a literal for the joint counts
-/// of common manipulators (1 to 3, 6, 7), so that the `#[inline(always)]`
-/// kernels it calls are compiled with their loops unrolled and their bounds
-/// checks removed; the arithmetic (and so every value) is the same for any
-/// `n`.
-macro_rules! with_joints {
-    ($n:expr, |$k:ident| $body:expr) => {
-        match $n {
-            1 => {
-                let $k = 1;
-                $body
-            }
-            2 => {
-                let $k = 2;
-                $body
-            }
-            3 => {
-                let $k = 3;
-                $body
-            }
-            6 => {
-                let $k = 6;
-                $body
-            }
-            7 => {
-                let $k = 7;
-                $body
-            }
-            other => {
-                let $k = other;
-                $body
-            }
-        }
-    };
 }
 
 /// Pass 1 for one robot: x, x' from its block `y` of the state, xbar,
@@ -1049,16 +1056,42 @@ fn robot_errors_n(
 /// sum_{j in N_i} (e_j - e_i) (eq. 11) into `w.diff`, the e_j read from
 /// `e_all` (robot-major).
 fn coupling(w: &mut RobotWork, neighbours: &[usize], e_all: &[f64]) {
-    with_joints!(w.n, |n| {
-        let Parts { e, diff, .. } = Parts::split(&mut w.values, n);
-        diff.fill(0.0);
-        for &j in neighbours {
-            let ej = &e_all[j * n..(j + 1) * n];
-            for k in 0..n {
-                diff[k] += ej[k] - e[k];
-            }
+    with_joints!(w.n, |n| coupling_n(n, w, neighbours, e_all))
+}
+
+#[inline(always)]
+fn coupling_n(n: usize, w: &mut RobotWork, neighbours: &[usize], e_all: &[f64]) {
+    let Parts { e, diff, .. } = Parts::split(&mut w.values, n);
+    diff.fill(0.0);
+    for &j in neighbours {
+        let ej = &e_all[j * n..(j + 1) * n];
+        for k in 0..n {
+            diff[k] += ej[k] - e[k];
         }
-    })
+    }
+}
+
+/// The two passes' robot-by-robot part on the calling thread: every
+/// robot's errors ([`robot_errors`], e into `e_all`), then every robot's
+/// [`coupling`]; the same operations in the same order as the parallel
+/// evaluation's.
+#[inline(always)]
+fn serial_errors_and_coupling_n<'n>(
+    n: usize,
+    work: &mut [RobotWork],
+    e_all: &mut [f64],
+    reference: (&[f64], &[f64], &[f64]),
+    y: &[f64],
+    neighbours: impl Fn(usize) -> &'n [usize],
+) {
+    for (i, (w, e)) in work.iter_mut().zip(e_all.chunks_exact_mut(n)).enumerate() {
+        let o = 2 * n * i;
+        robot_errors_n(n, w, reference, &y[o..o + 2 * n], e);
+    }
+    let e_all = &*e_all;
+    for (i, w) in work.iter_mut().enumerate() {
+        coupling_n(n, w, neighbours(i), e_all);
+    }
 }
 
 /// [`coupling`] with each e_j recomputed from robot j's block of the state
@@ -1098,7 +1131,9 @@ type Block<'a> = ((&'a mut [RobotWork], &'a mut BlockLanes), &'a mut [f64]);
 /// Pass 2 for a block of robots (`robots` from the block's first on),
 /// after [`coupling`]: the robots alone one by one ([`robot_dynamics`]),
 /// then each lane ([`lane_dynamics_n`]); each robot's failure into its
-/// work.
+/// work. The joint count is dispatched once here, so that each literal
+/// `n` gets its own loop over the lanes (a loop shared by all of them
+/// would compute the offsets of a variable `n` on every call).
 fn block_dynamics(
     work: &mut [RobotWork],
     lanes: &mut BlockLanes,
@@ -1109,6 +1144,23 @@ fn block_dynamics(
     dy: &mut [f64],
 ) {
     let n = work.first().map_or(1, |w| w.n);
+    with_joints!(n, |n| block_dynamics_n(
+        n, work, lanes, robots, sync, t, outputs, dy
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block_dynamics_n(
+    n: usize,
+    work: &mut [RobotWork],
+    lanes: &mut BlockLanes,
+    robots: &[RobotSpec],
+    sync: bool,
+    t: f64,
+    outputs: bool,
+    dy: &mut [f64],
+) {
     for &k in &lanes.single {
         let (w, block) = (&mut work[k], &mut dy[2 * n * k..2 * n * (k + 1)]);
         w.failure = robot_dynamics(w, &robots[k], sync, t, outputs, block)
@@ -1125,15 +1177,15 @@ fn block_dynamics(
         let weights = &weights[lane.weights][..];
         // only as many lanes as the lane has robots are computed
         match lane.members.len() {
-            ..=2 => with_joints!(n, |n| lane_dynamics_n::<2>(
-                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
-            )),
-            3 => with_joints!(n, |n| lane_dynamics_n::<3>(
-                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
-            )),
-            _ => with_joints!(n, |n| lane_dynamics_n::<LANES>(
-                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
-            )),
+            ..=2 => lane_dynamics_n::<2>(
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy,
+            ),
+            3 => lane_dynamics_n::<3>(
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy,
+            ),
+            _ => lane_dynamics_n::<LANES>(
+                n, work, lane, weights, scratch, robots, sync, t, outputs, dy,
+            ),
         }
     }
     lanes.failed = work.iter().any(|w| w.failure.is_some());
@@ -1422,8 +1474,9 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     let (z, rhs) = rest.split_at_mut(n);
     {
         // spare lanes (not computed) read the last robot
-        let rows: [&[f64]; LANES] =
-            std::array::from_fn(|l| &work[members.get(l).copied().unwrap_or(last)].values[..]);
+        let rows: [&[f64]; LANES] = std::array::from_fn(|l| {
+            &work[members.get(l).copied().unwrap_or(last)].values[..VECTORS * n]
+        });
         let lane_of = |rank: usize, j: usize| -> Lane {
             first_lanes::<ACTIVE, LANES>(|l| rows[l][rank * n + j])
         };
