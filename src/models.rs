@@ -1298,14 +1298,11 @@ impl Manipulator for PairHalf {
 
 /// The reference x_r(t) with its exact first and second derivatives,
 /// compiled to one tape (register files owned by the caller, as for
-/// [`CompiledManipulator`]), and the log of its values that the closed
-/// loops evaluating it share ([`simulate::ReferenceLog`]: a run's two
-/// loops evaluate it once per distinct time between them).
+/// [`CompiledManipulator`]).
 #[derive(Debug)]
 pub struct CompiledReference {
     tape: Tape,
     joints: usize,
-    log: simulate::ReferenceLog,
 }
 
 impl CompiledReference {
@@ -1329,7 +1326,6 @@ impl CompiledReference {
         Ok(CompiledReference {
             tape,
             joints: reference.len(),
-            log: simulate::ReferenceLog::default(),
         })
     }
 }
@@ -1371,10 +1367,6 @@ impl Reference for CompiledReference {
                 *v = regs.get(reg as usize).copied().unwrap_or(f64::NAN);
             }
         }
-    }
-
-    fn log(&self) -> Option<&simulate::ReferenceLog> {
-        Some(&self.log)
     }
 }
 

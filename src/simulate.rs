@@ -46,7 +46,7 @@ pub use plot::plot_svg;
 pub use report::{Comparison, NetworkComparison, PairComparison};
 pub use signal::{
     hold_interval, standard_normal, Disturbance, FnDisturbance, FnReference, GaussianZoh,
-    Reference, ReferenceLog, SineReference,
+    Reference, SineReference,
 };
 pub use sink::{CsvSink, MemorySink, Sample, Tee, Trajectory, TrajectorySink};
 
@@ -341,9 +341,6 @@ pub fn simulate(
 
     let (steps, rejected) = match cfg.method {
         Method::Rk4 { .. } => {
-            // The grid's times and the steps' midpoints: those of every RK4
-            // loop of this grid, which share the reference's values.
-            cl.share_reference(2 * samples + 1);
             let mut rk = Rk4::new(y.len());
             for k in 0..=samples {
                 let t = grid(k);

@@ -13,9 +13,7 @@
 //! neighbours' e from the state (the same operations, so the same values):
 //! one fork-join and one sweep over the robots' memory per evaluation
 //! instead of two. The reference is evaluated once per distinct time (the
-//! two middle stages of an RK4 step share theirs), and once for all the
-//! loops that share its [`ReferenceLog`](super::ReferenceLog) and ask for
-//! the same times (a run's two loops).
+//! two middle stages of an RK4 step share theirs).
 //!
 //! The robots are evaluated in blocks of consecutive ones
 //! ([`robots_per_block`], the unit of parallel work). Within a block, robots of one lane
@@ -39,7 +37,7 @@ use super::linalg::{
 };
 use super::model::{AbcMut, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES};
 use super::ode::OdeSystem;
-use super::signal::{Disturbance, LogEntry, Reference};
+use super::signal::{Disturbance, Reference};
 use super::SimulateError;
 
 /// One robot of the network: its true plant, the controller's identified
@@ -789,10 +787,6 @@ pub struct ClosedLoop<'a> {
     /// The time (bits) at which `xr`, `dxr`, `ddxr` were evaluated and
     /// found finite.
     reference_at: Option<u64>,
-    /// This loop's next entry of the reference's
-    /// [`ReferenceLog`](super::ReferenceLog) ([`ClosedLoop::share_reference`]);
-    /// `None` once its times differed from the log's, or without sharing.
-    reference_entry: Option<usize>,
     parallel: bool,
     /// Parallel and one pass per evaluation (see the module comment).
     one_pass: bool,
@@ -841,7 +835,6 @@ impl<'a> ClosedLoop<'a> {
             ddxr: vec![0.0; n],
             reference_ws: net.reference.workspace(),
             reference_at: None,
-            reference_entry: None,
             parallel,
             one_pass: parallel && degrees <= ONE_PASS_MAX_MEAN_DEGREE * net.robots.len(),
         }
@@ -869,7 +862,13 @@ impl<'a> ClosedLoop<'a> {
         let n = self.n;
         if self.reference_at != Some(t.to_bits()) {
             self.reference_at = None;
-            self.reference_values(t);
+            self.net.reference.eval_with(
+                &mut self.reference_ws,
+                t,
+                &mut self.xr,
+                &mut self.dxr,
+                &mut self.ddxr,
+            );
             for (quantity, values) in [
                 ("angle", &self.xr),
                 ("velocity", &self.dxr),
@@ -959,47 +958,6 @@ impl<'a> ClosedLoop<'a> {
         match self.work[first..].iter_mut().find_map(|w| w.failure.take()) {
             Some(failure) => Err(*failure),
             None => Ok(()),
-        }
-    }
-
-    /// Shares the reference's log (if it keeps one) with the other loops
-    /// of this reference, with room for `times` distinct times (the run's,
-    /// if they are known in advance: the RK4 grid's); allocates.
-    pub(crate) fn share_reference(&mut self, times: usize) {
-        if let Some(log) = self.net.reference.log() {
-            log.reserve(times, self.n);
-            self.reference_entry = Some(0);
-        }
-    }
-
-    /// x_r, x_r', x_r'' at `t` into `xr`, `dxr`, `ddxr`: read from the
-    /// reference's log if another loop evaluated them there (the same
-    /// values), else evaluated (and appended to the log if this loop is
-    /// the one ahead).
-    fn reference_values(&mut self, t: f64) {
-        let reference = &self.net.reference;
-        let log = reference.log();
-        if let (Some(log), Some(k)) = (log, self.reference_entry) {
-            match log.read(k, t, &mut self.xr, &mut self.dxr, &mut self.ddxr) {
-                LogEntry::Read => {
-                    self.reference_entry = Some(k + 1);
-                    return;
-                }
-                LogEntry::Other => self.reference_entry = None,
-                LogEntry::Missing => {}
-            }
-        }
-        reference.eval_with(
-            &mut self.reference_ws,
-            t,
-            &mut self.xr,
-            &mut self.dxr,
-            &mut self.ddxr,
-        );
-        if let (Some(log), Some(k)) = (log, self.reference_entry) {
-            self.reference_entry = log
-                .append(k, t, &self.xr, &self.dxr, &self.ddxr)
-                .then_some(k + 1);
         }
     }
 
@@ -1711,72 +1669,6 @@ mod tests {
             assert!((&wz - z12).norm() < 1e-9, "robot {i}: z");
             assert!((&wts - &r.ks * (-&sum)).norm() < 1e-12, "robot {i}: eq. 11");
         }
-    }
-
-    /// Closed loops sharing a reference's log (one ahead, one behind at
-    /// the same times, one at other times) give exactly the derivatives
-    /// of a loop whose reference evaluates every time itself.
-    #[test]
-    fn loops_sharing_the_reference_log_match_a_loop_alone() {
-        let ks = DMatrix::from_row_slice(2, 2, &[0.8, 0.1, -0.2, 1.1]);
-        /// The paper's reference without its log: every loop evaluates it.
-        struct Unlogged(Arc<dyn Reference>);
-        impl Reference for Unlogged {
-            fn joints(&self) -> usize {
-                self.0.joints()
-            }
-            fn eval(&self, t: f64, r: &mut [f64], dr: &mut [f64], ddr: &mut [f64]) {
-                self.0.eval(t, r, dr, ddr)
-            }
-            fn workspace(&self) -> Workspace {
-                self.0.workspace()
-            }
-            fn eval_with(
-                &self,
-                ws: &mut Workspace,
-                t: f64,
-                r: &mut [f64],
-                dr: &mut [f64],
-                ddr: &mut [f64],
-            ) {
-                self.0.eval_with(ws, t, r, dr, ddr)
-            }
-        }
-        let (shared, mut alone) = (paper_network(ks.clone()), paper_network(ks));
-        assert!(shared.reference.log().is_some());
-        alone.reference = Arc::new(Unlogged(Arc::clone(&alone.reference)));
-        assert!(alone.reference.log().is_none());
-        let derivative = |cl: &mut ClosedLoop<'_>, t: f64| {
-            let y: Vec<f64> = (0..cl.dim()).map(|k| 0.2 * (k as f64 + t).cos()).collect();
-            let mut dy = vec![0.0; y.len()];
-            assert!(cl.evaluate(t, &y, &mut dy, true).is_ok());
-            dy.iter().map(|v| v.to_bits()).collect::<Vec<u64>>()
-        };
-        let mut own = ClosedLoop::new(&alone, Controller::Synchronised);
-        let mut ahead = ClosedLoop::new(&shared, Controller::Synchronised);
-        let mut behind = ClosedLoop::new(&shared, Controller::TrackingOnly);
-        let mut behind_alone = ClosedLoop::new(&alone, Controller::TrackingOnly);
-        let mut other = ClosedLoop::new(&shared, Controller::Synchronised);
-        for cl in [
-            &mut own,
-            &mut ahead,
-            &mut behind,
-            &mut behind_alone,
-            &mut other,
-        ] {
-            cl.share_reference(8);
-        }
-        for t in [0.0, 0.1, 0.1, 0.2, 0.35] {
-            assert_eq!(derivative(&mut ahead, t), derivative(&mut own, t));
-        }
-        for t in [0.0, 0.1, 0.2, 0.35, 0.5] {
-            assert_eq!(derivative(&mut behind, t), derivative(&mut behind_alone, t));
-        }
-        for t in [0.0, 0.15, 0.2, 0.5, 0.7] {
-            assert_eq!(derivative(&mut other, t), derivative(&mut own, t));
-        }
-        assert_eq!(behind.reference_entry, Some(5));
-        assert_eq!(other.reference_entry, None);
     }
 
     #[test]

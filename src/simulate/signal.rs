@@ -2,11 +2,7 @@
 //! ([`Reference`]) and external disturbances `w_i(t)` ([`Disturbance`]):
 //! deterministic closures and seeded zero-order-held Gaussian noise that is a
 //! pure function of `(seed, robot, joint, t)`, hence reproducible and
-//! independent of the integrator's step sequence. A reference may keep a
-//! [`ReferenceLog`] of its values, which the closed loops evaluating it
-//! share.
-
-use std::sync::Mutex;
+//! independent of the integrator's step sequence.
 
 use super::model::Workspace;
 use rand::SeedableRng;
@@ -40,116 +36,6 @@ pub trait Reference: Send + Sync {
     ) {
         let _ = workspace;
         self.eval(t, r, dr, ddr)
-    }
-    /// The log the closed loops evaluating this reference share, if it
-    /// keeps one ([`ReferenceLog`]); its values must be those of
-    /// [`Reference::eval_with`] at the same times.
-    fn log(&self) -> Option<&ReferenceLog> {
-        None
-    }
-}
-
-/// The values of a [`Reference`] at the distinct times at which closed
-/// loops evaluated it, in the order in which they did: a loop that is
-/// ahead appends what it evaluated, one behind it that asks for the same
-/// times (a run's tracking-only and synchronised loops, whose RK4 stage
-/// times are the same) reads the values back instead of evaluating them
-/// again. The reference's evaluation is a pure function of the time, so
-/// the values read back are those the loop would compute, bit for bit; a
-/// loop whose times differ from the log's (another step, an adaptive
-/// method) stops reading it at the first difference. Its room is reserved
-/// before a run ([`ReferenceLog::reserve`]) and it never grows beyond it,
-/// so the hot loop allocates nothing.
-#[derive(Debug, Default)]
-pub struct ReferenceLog {
-    entries: Mutex<LogEntries>,
-}
-
-/// The entries of a [`ReferenceLog`]: entry k is at time (bits)
-/// `times[k]`, its x_r, x_r', x_r'' (n each) `values[3 n k..3 n (k + 1)]`.
-#[derive(Debug, Default)]
-struct LogEntries {
-    times: Vec<u64>,
-    values: Vec<f64>,
-    /// The most entries it holds (the room reserved for them).
-    room: usize,
-}
-
-/// What [`ReferenceLog::read`] found at an entry.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum LogEntry {
-    /// The entry is at the time asked for; its values were read.
-    Read,
-    /// The entry is at another time: the log is of another sequence of
-    /// times.
-    Other,
-    /// There is no such entry yet.
-    Missing,
-}
-
-impl ReferenceLog {
-    /// Makes room for `entries` entries of `joints` joints (allocating, so
-    /// before a run, not in its loop).
-    pub(crate) fn reserve(&self, entries: usize, joints: usize) {
-        let Ok(mut log) = self.entries.lock() else {
-            return;
-        };
-        if entries > log.room {
-            let more = entries - log.times.len();
-            log.times.reserve_exact(more);
-            let values = (3 * joints * entries).saturating_sub(log.values.len());
-            log.values.reserve_exact(values);
-            log.room = entries;
-        }
-    }
-
-    /// Reads entry `k` into `r`, `dr`, `ddr` (n each) if it is at time
-    /// `t`.
-    pub(crate) fn read(
-        &self,
-        k: usize,
-        t: f64,
-        r: &mut [f64],
-        dr: &mut [f64],
-        ddr: &mut [f64],
-    ) -> LogEntry {
-        let Ok(entries) = self.entries.lock() else {
-            return LogEntry::Other;
-        };
-        let n = r.len();
-        match entries.times.get(k) {
-            None => LogEntry::Missing,
-            Some(&at) if at != t.to_bits() => LogEntry::Other,
-            Some(_) => match entries.values.get(3 * n * k..3 * n * (k + 1)) {
-                Some(values) => {
-                    let (xr, rest) = values.split_at(n);
-                    let (dxr, ddxr) = rest.split_at(n);
-                    r.copy_from_slice(xr);
-                    dr.copy_from_slice(dxr);
-                    ddr.copy_from_slice(ddxr);
-                    LogEntry::Read
-                }
-                None => LogEntry::Other,
-            },
-        }
-    }
-
-    /// Appends `r`, `dr`, `ddr` (n each, the values at time `t`) as entry
-    /// `k` unless another loop did first (or the log is full); whether entry
-    /// `k` is now at `t`.
-    pub(crate) fn append(&self, k: usize, t: f64, r: &[f64], dr: &[f64], ddr: &[f64]) -> bool {
-        let Ok(mut entries) = self.entries.lock() else {
-            return false;
-        };
-        let n = r.len();
-        let fits = k < entries.room && entries.values.capacity() >= 3 * n * (k + 1);
-        if fits && entries.times.len() == k && entries.values.len() == 3 * n * k {
-            entries.times.push(t.to_bits());
-            for values in [r, dr, ddr] {
-                entries.values.extend_from_slice(values);
-            }
-        }
-        entries.times.get(k) == Some(&t.to_bits())
     }
 }
 
@@ -364,45 +250,5 @@ mod tests {
             assert!(((xp[k] - xm[k]) / (2.0 * h) - dx[k]).abs() < 1e-8);
             assert!(((dxp[k] - dxm[k]) / (2.0 * h) - ddx[k]).abs() < 1e-7);
         }
-    }
-
-    #[test]
-    fn log_reads_back_its_entries_in_order_and_only_at_their_times() {
-        let log = ReferenceLog::default();
-        let (mut r, mut dr, mut ddr) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-        // no room, no entry
-        assert!(!log.append(0, 0.0, &[1.0, 2.0], &[3.0, 4.0], &[5.0, 6.0]));
-        log.reserve(3, 2);
-        assert_eq!(
-            log.read(0, 0.0, &mut r, &mut dr, &mut ddr),
-            LogEntry::Missing
-        );
-        assert!(log.append(0, 0.0, &[1.0, 2.0], &[3.0, 4.0], &[5.0, 6.0]));
-        assert!(log.append(1, 0.5, &[-1.0, -2.0], &[-3.0, -4.0], &[f64::NAN, 7.0]));
-        // a loop that appends an entry another one appended first keeps it
-        // if it is at its time, not otherwise
-        assert!(log.append(1, 0.5, &[9.0; 2], &[9.0; 2], &[9.0; 2]));
-        assert!(!log.append(1, 0.25, &[9.0; 2], &[9.0; 2], &[9.0; 2]));
-        assert_eq!(log.read(1, 0.5, &mut r, &mut dr, &mut ddr), LogEntry::Read);
-        assert_eq!((r, dr), ([-1.0, -2.0], [-3.0, -4.0]));
-        assert!(ddr[0].is_nan() && ddr[1] == 7.0);
-        assert_eq!(log.read(0, 0.0, &mut r, &mut dr, &mut ddr), LogEntry::Read);
-        assert_eq!((r, dr, ddr), ([1.0, 2.0], [3.0, 4.0], [5.0, 6.0]));
-        assert_eq!(
-            log.read(1, 0.25, &mut r, &mut dr, &mut ddr),
-            LogEntry::Other
-        );
-        assert_eq!(
-            log.read(2, 1.0, &mut r, &mut dr, &mut ddr),
-            LogEntry::Missing
-        );
-        // an entry can only be appended at the end, and only into the room
-        assert!(!log.append(3, 1.0, &[0.0; 2], &[0.0; 2], &[0.0; 2]));
-        assert_eq!(
-            log.read(3, 1.0, &mut r, &mut dr, &mut ddr),
-            LogEntry::Missing
-        );
-        assert!(log.append(2, 1.0, &[0.0; 2], &[0.0; 2], &[0.0; 2]));
-        assert!(!log.append(3, 2.0, &[0.0; 2], &[0.0; 2], &[0.0; 2]));
     }
 }
