@@ -229,7 +229,7 @@ impl SampleBuf {
         names: &[String],
         pairs: &[(usize, usize)],
     ) -> Result<(), SimulateError> {
-        for (i, w) in cl.work.iter().enumerate() {
+        for (i, w) in cl.robots().enumerate() {
             let r = i * n..(i + 1) * n;
             self.x[r.clone()].copy_from_slice(w.x());
             self.dx[r.clone()].copy_from_slice(w.dx());
@@ -238,7 +238,7 @@ impl SampleBuf {
             self.tau[r].copy_from_slice(w.tau());
         }
         for (s, &(a, b)) in self.sync.iter_mut().zip(pairs) {
-            let (ea, eb) = (cl.work[a].e(), cl.work[b].e());
+            let (ea, eb) = (cl.robot(a).e(), cl.robot(b).e());
             *s = ea
                 .iter()
                 .zip(eb)

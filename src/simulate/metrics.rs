@@ -210,7 +210,7 @@ impl Accumulator {
         }
         let mut disagreement = 0.0;
         for (p, &(a, b)) in self.pair.iter_mut().zip(&self.pairs) {
-            let (ea, eb) = (cl.work[a].e(), cl.work[b].e());
+            let (ea, eb) = (cl.robot(a).e(), cl.robot(b).e());
             let mut sq = 0.0;
             for k in 0..ea.len() {
                 let d = ea[k] - eb[k];
@@ -247,7 +247,7 @@ impl Accumulator {
         }
         // nalgebra's norms of the work vectors, as when they were DVectors
         let norm_squared = |v: &[f64]| DVectorView::from_slice(v, v.len()).norm_squared();
-        for (r, w) in self.robot.iter_mut().zip(&cl.work) {
+        for (r, w) in self.robot.iter_mut().zip(cl.robots()) {
             let vals = [
                 norm_squared(w.tau()),
                 norm_squared(w.z()),

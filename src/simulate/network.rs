@@ -224,8 +224,10 @@ impl Network {
     }
 }
 
-/// The vectors (n each) and matrices (n x n, column-major) of one robot's
-/// work area, in the order of [`RobotWork::values`]; one of them per field.
+/// The vectors (n each) and beta (n x n, column-major) of one robot's
+/// values in [`ClosedLoop::values`], in their order: all that a robot
+/// evaluated in a lane touches of its own (the rest of a robot evaluated
+/// alone is its [`OwnParts`]).
 struct Parts<'a> {
     x: &'a mut [f64],
     dx: &'a mut [f64],
@@ -253,10 +255,82 @@ struct Parts<'a> {
     d: &'a mut [f64],
     /// z = H1 e + H2 sum(e_i - e_j) + J tau_s (eq. 7), only with outputs.
     z: &'a mut [f64],
-    /// A copy of the robot's beta (n x n), right after the vectors a robot
-    /// evaluated in a lane uses (all those before it): such a robot's step
-    /// touches one contiguous run of its values.
+    /// A copy of the robot's beta (n x n).
     beta: &'a mut [f64],
+}
+
+/// Number of vectors in [`Parts`] (beta follows them).
+const VECTORS: usize = 15;
+
+/// Number of values of one robot in [`ClosedLoop::values`] ([`Parts`]).
+#[inline(always)]
+const fn robot_len(n: usize) -> usize {
+    VECTORS * n + n * n
+}
+
+/// The values of block-local robot `k` among a block's `values`.
+#[inline(always)]
+fn robot_values(values: &mut [f64], n: usize, k: usize) -> &mut [f64] {
+    &mut values[robot_len(n) * k..robot_len(n) * (k + 1)]
+}
+
+/// Where the vectors read outside the closed loop sit in a robot's values
+/// (their rank among the vectors of [`Parts`]).
+const X: usize = 0;
+const DX: usize = 1;
+const XBAR: usize = 2;
+const E: usize = 4;
+const Q: usize = 5;
+const QD: usize = 6;
+const DIFF: usize = 7;
+#[cfg(test)]
+const TS: usize = 10;
+const TAU: usize = 11;
+const W: usize = 12;
+const D: usize = 13;
+const Z: usize = 14;
+
+/// Hands out the consecutive slices of `values` of the lengths asked for.
+#[inline(always)]
+fn slicer<'a>(values: &'a mut [f64]) -> impl FnMut(usize) -> &'a mut [f64] {
+    let mut rest = values;
+    move |len: usize| {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        rest = tail;
+        head
+    }
+}
+
+impl<'a> Parts<'a> {
+    /// Splits a robot's values ([`robot_len`] of them) into its parts;
+    /// inlined, so with a literal `n` the offsets are constants.
+    #[inline(always)]
+    fn split(values: &'a mut [f64], n: usize) -> Parts<'a> {
+        let mut take = slicer(values);
+        Parts {
+            x: take(n),
+            dx: take(n),
+            xbar: take(n),
+            dxbar: take(n),
+            e: take(n),
+            q: take(n),
+            qd: take(n),
+            diff: take(n),
+            nb_xbar: take(n),
+            nb_e: take(n),
+            ts: take(n),
+            tau: take(n),
+            w: take(n),
+            d: take(n),
+            z: take(n),
+            beta: take(n * n),
+        }
+    }
+}
+
+/// The vectors (n each) and matrices (n x n, column-major) of a robot
+/// evaluated alone besides its [`Parts`], in [`RobotModels::values`].
+struct OwnParts<'a> {
     rhs: &'a mut [f64],
     c: &'a mut [f64],
     ch: &'a mut [f64],
@@ -276,56 +350,18 @@ struct Parts<'a> {
     j: &'a mut [f64],
 }
 
-/// Number of vectors and of matrices in [`Parts`].
-const VECTORS: usize = 18;
-const MATRICES: usize = 11;
+/// Number of vectors and of matrices in [`OwnParts`].
+const OWN_VECTORS: usize = 3;
+const OWN_MATRICES: usize = 10;
 
-/// Where the vectors read outside the closed loop sit in
-/// [`RobotWork::values`] (their rank among the vectors of [`Parts`], all
-/// of them before its first matrix).
-const X: usize = 0;
-const DX: usize = 1;
-const XBAR: usize = 2;
-const E: usize = 4;
-const Q: usize = 5;
-const QD: usize = 6;
-const DIFF: usize = 7;
-#[cfg(test)]
-const TS: usize = 10;
-const TAU: usize = 11;
-const W: usize = 12;
-const D: usize = 13;
-const Z: usize = 14;
-
-impl<'a> Parts<'a> {
-    /// Splits a robot's values (`VECTORS n + MATRICES n^2` of them) into
-    /// its parts; inlined, so with a literal `n` the offsets are constants.
+impl<'a> OwnParts<'a> {
+    /// Splits a robot's own values (`OWN_VECTORS n + OWN_MATRICES n^2` of
+    /// them) into its parts, as [`Parts::split`].
     #[inline(always)]
-    fn split(values: &'a mut [f64], n: usize) -> Parts<'a> {
-        let mut rest = values;
-        let mut take = |len: usize| {
-            let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
-            rest = tail;
-            head
-        };
+    fn split(values: &'a mut [f64], n: usize) -> OwnParts<'a> {
+        let mut take = slicer(values);
         let nn = n * n;
-        Parts {
-            x: take(n),
-            dx: take(n),
-            xbar: take(n),
-            dxbar: take(n),
-            e: take(n),
-            q: take(n),
-            qd: take(n),
-            diff: take(n),
-            nb_xbar: take(n),
-            nb_e: take(n),
-            ts: take(n),
-            tau: take(n),
-            w: take(n),
-            d: take(n),
-            z: take(n),
-            beta: take(nn),
+        OwnParts {
             rhs: take(n),
             c: take(n),
             ch: take(n),
@@ -343,17 +379,13 @@ impl<'a> Parts<'a> {
     }
 }
 
-/// Per-robot work buffers (allocated once per run): every vector and
-/// matrix of the robot's evaluation in one contiguous block, so that a
-/// robot's work is a few cache lines, not two dozen allocations.
+/// Per-robot state besides its values: the work areas of a robot evaluated
+/// alone, and its last failure (16 bytes, so the sweep over a block's
+/// robots reads a few cache lines).
 #[derive(Debug, Clone)]
 pub(crate) struct RobotWork {
-    /// The [`Parts`], in their order.
-    values: Vec<f64>,
-    n: usize,
     /// The work areas of the robot's own model evaluations; `None` for a
-    /// robot evaluated in a lane, whose [`LaneWork`] has them (so that a
-    /// robot's work is one cache line besides its values).
+    /// robot evaluated in a lane, whose [`LaneWork`] has them.
     models: Option<Box<RobotModels>>,
     /// Why this robot's last evaluation failed (read in robot order after
     /// the evaluation, so the first failing robot is reported).
@@ -363,6 +395,8 @@ pub(crate) struct RobotWork {
 /// The work areas of one robot's own model evaluations.
 #[derive(Debug, Clone)]
 struct RobotModels {
+    /// The [`OwnParts`], in their order.
+    values: Vec<f64>,
     /// The plant's and the model's A, B, C for a robot without a joint
     /// evaluation ([`RobotSpec::pair`]), in the shapes of
     /// [`Manipulator::eval_with`]; copied into `values`.
@@ -387,34 +421,34 @@ struct SeparateAbc {
 
 impl RobotWork {
     /// The work of `robot`; with `in_lanes` its models are evaluated by
-    /// its chunk's [`LaneWork`], so it gets no work area of its own for them.
+    /// its chunk's [`LaneWork`], so it gets no work area of its own.
     fn new(n: usize, robot: &RobotSpec, in_lanes: bool) -> Self {
-        let separate = robot.pair.is_none().then(|| {
-            let v = || DVector::zeros(n);
-            let m = || DMatrix::zeros(n, n);
-            SeparateAbc {
-                a: m(),
-                b: m(),
-                c: v(),
-                ah: m(),
-                bh: m(),
-                ch: v(),
-            }
-        });
-        let mut values = vec![0.0; VECTORS * n + MATRICES * n * n];
-        let parts = Parts::split(&mut values, n);
-        for (to, from) in [
-            (parts.k, &robot.k),
-            (parts.beta, &robot.beta),
-            (parts.ks, &robot.ks),
-            (parts.h1, &robot.h1),
-            (parts.h2, &robot.h2),
-            (parts.j, &robot.j),
-        ] {
-            to.copy_from_slice(from.as_slice());
-        }
         let models = (!in_lanes).then(|| {
+            let separate = robot.pair.is_none().then(|| {
+                let v = || DVector::zeros(n);
+                let m = || DMatrix::zeros(n, n);
+                SeparateAbc {
+                    a: m(),
+                    b: m(),
+                    c: v(),
+                    ah: m(),
+                    bh: m(),
+                    ch: v(),
+                }
+            });
+            let mut values = vec![0.0; OWN_VECTORS * n + OWN_MATRICES * n * n];
+            let parts = OwnParts::split(&mut values, n);
+            for (to, from) in [
+                (parts.k, &robot.k),
+                (parts.ks, &robot.ks),
+                (parts.h1, &robot.h1),
+                (parts.h2, &robot.h2),
+                (parts.j, &robot.j),
+            ] {
+                to.copy_from_slice(from.as_slice());
+            }
             Box::new(RobotModels {
+                values,
                 separate,
                 plant_ws: match robot.pair {
                     Some(_) => Workspace::default(),
@@ -431,56 +465,64 @@ impl RobotWork {
             })
         });
         RobotWork {
-            values,
-            n,
             models,
             failure: None,
         }
     }
+}
 
+/// One robot's values at the last evaluation, as the metrics and the
+/// sinks read them ([`ClosedLoop::robot`]).
+#[derive(Clone, Copy)]
+pub(crate) struct RobotValues<'a> {
+    values: &'a [f64],
+    n: usize,
+}
+
+impl<'a> RobotValues<'a> {
     /// The vector of rank `k` among the [`Parts`].
-    fn vector(&self, k: usize) -> &[f64] {
+    fn vector(&self, k: usize) -> &'a [f64] {
         &self.values[k * self.n..(k + 1) * self.n]
     }
 
     /// x at the last evaluation.
-    pub fn x(&self) -> &[f64] {
+    pub fn x(&self) -> &'a [f64] {
         self.vector(X)
     }
 
     /// x' at the last evaluation.
-    pub fn dx(&self) -> &[f64] {
+    pub fn dx(&self) -> &'a [f64] {
         self.vector(DX)
     }
 
     /// xbar = x - x_r (eq. 3).
-    pub fn xbar(&self) -> &[f64] {
+    pub fn xbar(&self) -> &'a [f64] {
         self.vector(XBAR)
     }
 
     /// e = xbar' + beta xbar (eq. 3).
-    pub fn e(&self) -> &[f64] {
+    pub fn e(&self) -> &'a [f64] {
         self.vector(E)
     }
 
     /// tau_s = Ks sum_j (e_j - e_i) (eq. 11); zero for tracking only.
     #[cfg(test)]
-    pub fn ts(&self) -> &[f64] {
+    pub fn ts(&self) -> &'a [f64] {
         self.vector(TS)
     }
 
     /// tau (eq. 2).
-    pub fn tau(&self) -> &[f64] {
+    pub fn tau(&self) -> &'a [f64] {
         self.vector(TAU)
     }
 
     /// d (eq. 4), from the last evaluation with outputs.
-    pub fn d(&self) -> &[f64] {
+    pub fn d(&self) -> &'a [f64] {
         self.vector(D)
     }
 
     /// z (eq. 7), from the last evaluation with outputs.
-    pub fn z(&self) -> &[f64] {
+    pub fn z(&self) -> &'a [f64] {
         self.vector(Z)
     }
 }
@@ -721,7 +763,10 @@ pub struct ClosedLoop<'a> {
     net: &'a Network,
     sync: bool,
     n: usize,
-    pub(crate) work: Vec<RobotWork>,
+    /// Every robot's [`Parts`] in one slab, robot after robot
+    /// ([`robot_len`] values each): a pass over the robots streams it.
+    values: Vec<f64>,
+    work: Vec<RobotWork>,
     /// Robots per block ([`robots_per_block`]).
     block: usize,
     /// The lanes of each block of `block` robots.
@@ -766,10 +811,16 @@ impl<'a> ClosedLoop<'a> {
             .enumerate()
             .map(|(i, r)| RobotWork::new(n, r, blocks[i / block].in_lanes(i % block)))
             .collect();
+        let mut values = vec![0.0; robot_len(n) * net.robots.len()];
+        for (k, r) in net.robots.iter().enumerate() {
+            let parts = Parts::split(robot_values(&mut values, n, k), n);
+            parts.beta.copy_from_slice(r.beta.as_slice());
+        }
         ClosedLoop {
             net,
             sync: controller == Controller::Synchronised,
             n,
+            values,
             work,
             block,
             blocks,
@@ -794,6 +845,23 @@ impl<'a> ClosedLoop<'a> {
             parallel,
             one_pass: parallel && degrees <= ONE_PASS_MAX_MEAN_DEGREE * net.robots.len(),
         }
+    }
+
+    /// The values of robot `i` at the last evaluation.
+    pub(crate) fn robot(&self, i: usize) -> RobotValues<'_> {
+        let len = robot_len(self.n);
+        RobotValues {
+            values: &self.values[len * i..len * (i + 1)],
+            n: self.n,
+        }
+    }
+
+    /// The values of every robot at the last evaluation, in network order.
+    pub(crate) fn robots(&self) -> impl Iterator<Item = RobotValues<'_>> {
+        let n = self.n;
+        self.values
+            .chunks_exact(robot_len(n))
+            .map(move |values| RobotValues { values, n })
     }
 
     /// The initial state `[x_1(0), x_1'(0), x_2(0), ...]`.
@@ -848,62 +916,86 @@ impl<'a> ClosedLoop<'a> {
         let betas = &self.betas[..];
         let sync = self.sync;
         let block = self.block;
+        let len = robot_len(n);
         if self.one_pass {
             // Errors, the neighbours' errors recomputed, the rest.
-            let step = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
+            let step = |(c, (((values, work), lanes), dy)): (usize, Block<'_>)| {
                 let first = c * block;
-                for (k, w) in work.iter_mut().enumerate() {
+                for (k, v) in values.chunks_exact_mut(len).enumerate() {
                     let o = 2 * n * (first + k);
-                    robot_errors(w, reference, &y[o..o + 2 * n], &mut []);
-                    coupling_recomputed(w, betas, neighbours(first + k), reference, y);
+                    robot_errors(v, reference, &y[o..o + 2 * n], &mut []);
+                    coupling_recomputed(n, v, betas, neighbours(first + k), reference, y);
                 }
-                block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
+                block_dynamics(
+                    n,
+                    values,
+                    work,
+                    lanes,
+                    &robots[first..],
+                    sync,
+                    t,
+                    outputs,
+                    dy,
+                );
             };
-            self.work
-                .par_chunks_mut(block)
+            self.values
+                .par_chunks_mut(len * block)
+                .zip(self.work.par_chunks_mut(block))
                 .zip(self.blocks.par_iter_mut())
                 .zip(dy.par_chunks_mut(2 * n * block))
                 .enumerate()
                 .for_each(step);
         } else {
             // Pass 1: errors (eq. 3) and the auxiliary q, q'.
-            let errors = |(i, (w, e)): (usize, (&mut RobotWork, &mut [f64]))| {
+            let errors = |(i, (v, e)): (usize, (&mut [f64], &mut [f64]))| {
                 let o = 2 * n * i;
-                robot_errors(w, reference, &y[o..o + 2 * n], e);
+                robot_errors(v, reference, &y[o..o + 2 * n], e);
             };
             if self.parallel {
-                self.work
-                    .par_iter_mut()
+                self.values
+                    .par_chunks_exact_mut(len)
                     .zip(self.e_all.par_chunks_mut(n))
                     .enumerate()
                     .with_min_len(block)
                     .for_each(errors);
             } else {
-                self.work
-                    .iter_mut()
+                self.values
+                    .chunks_exact_mut(len)
                     .zip(self.e_all.chunks_mut(n))
                     .enumerate()
                     .for_each(errors);
             }
             // Pass 2: coupling, torques and accelerations.
             let e_all = &self.e_all[..];
-            let dynamics = |(c, ((work, lanes), dy)): (usize, Block<'_>)| {
+            let dynamics = |(c, (((values, work), lanes), dy)): (usize, Block<'_>)| {
                 let first = c * block;
-                for (k, w) in work.iter_mut().enumerate() {
-                    coupling(w, neighbours(first + k), e_all);
+                for (k, v) in values.chunks_exact_mut(len).enumerate() {
+                    coupling(n, v, neighbours(first + k), e_all);
                 }
-                block_dynamics(work, lanes, &robots[first..], sync, t, outputs, dy);
+                block_dynamics(
+                    n,
+                    values,
+                    work,
+                    lanes,
+                    &robots[first..],
+                    sync,
+                    t,
+                    outputs,
+                    dy,
+                );
             };
             if self.parallel {
-                self.work
-                    .par_chunks_mut(block)
+                self.values
+                    .par_chunks_mut(len * block)
+                    .zip(self.work.par_chunks_mut(block))
                     .zip(self.blocks.par_iter_mut())
                     .zip(dy.par_chunks_mut(2 * n * block))
                     .enumerate()
                     .for_each(dynamics);
             } else {
-                self.work
-                    .chunks_mut(block)
+                self.values
+                    .chunks_mut(len * block)
+                    .zip(self.work.chunks_mut(block))
                     .zip(self.blocks.iter_mut())
                     .zip(dy.chunks_mut(2 * n * block))
                     .enumerate()
@@ -979,13 +1071,13 @@ macro_rules! with_joints {
 /// Pass 1 for one robot: x, x' from its block `y` of the state, xbar,
 /// e (eq. 3), q and q'; e also into `e_out` unless it is empty.
 fn robot_errors(
-    w: &mut RobotWork,
+    values: &mut [f64],
     reference: (&[f64], &[f64], &[f64]),
     y: &[f64],
     e_out: &mut [f64],
 ) {
     with_joints!(reference.0.len(), |n| robot_errors_n(
-        n, w, reference, y, e_out
+        n, values, reference, y, e_out
     ))
 }
 
@@ -1013,7 +1105,7 @@ fn tracking_error(
 #[inline(always)]
 fn robot_errors_n(
     n: usize,
-    w: &mut RobotWork,
+    values: &mut [f64],
     (xr, dxr, ddxr): (&[f64], &[f64], &[f64]),
     y: &[f64],
     e_out: &mut [f64],
@@ -1029,7 +1121,7 @@ fn robot_errors_n(
         qd,
         beta,
         ..
-    } = Parts::split(&mut w.values, n);
+    } = Parts::split(values, n);
     let beta = &*beta;
     x.copy_from_slice(&y[..n]);
     dx.copy_from_slice(&y[n..2 * n]);
@@ -1047,10 +1139,10 @@ fn robot_errors_n(
 }
 
 /// sum_{j in N_i} (e_j - e_i) (eq. 11) into `w.diff`, the e_j read from
-/// `e_all` (robot-major).
-fn coupling(w: &mut RobotWork, neighbours: &[usize], e_all: &[f64]) {
-    with_joints!(w.n, |n| {
-        let Parts { e, diff, .. } = Parts::split(&mut w.values, n);
+/// `e_all` (robot-major), for the robot of `values`.
+fn coupling(n: usize, values: &mut [f64], neighbours: &[usize], e_all: &[f64]) {
+    with_joints!(n, |n| {
+        let Parts { e, diff, .. } = Parts::split(values, n);
         diff.fill(0.0);
         for &j in neighbours {
             let ej = &e_all[j * n..(j + 1) * n];
@@ -1065,20 +1157,21 @@ fn coupling(w: &mut RobotWork, neighbours: &[usize], e_all: &[f64]) {
 /// `y` and its beta in `betas` ([`tracking_error`]): the same values,
 /// without a pass that stores every robot's e first.
 fn coupling_recomputed(
-    w: &mut RobotWork,
+    n: usize,
+    values: &mut [f64],
     betas: &[f64],
     neighbours: &[usize],
     (xr, dxr, _): (&[f64], &[f64], &[f64]),
     y: &[f64],
 ) {
-    with_joints!(w.n, |n| {
+    with_joints!(n, |n| {
         let Parts {
             e,
             diff,
             nb_xbar: xbar,
             nb_e: ej,
             ..
-        } = Parts::split(&mut w.values, n);
+        } = Parts::split(values, n);
         diff.fill(0.0);
         for &j in neighbours {
             let o = 2 * n * j;
@@ -1091,15 +1184,21 @@ fn coupling_recomputed(
     })
 }
 
-/// A block of robots as the evaluation's loops hand it over: their work,
-/// the block's lanes, and their blocks of the derivative.
-type Block<'a> = ((&'a mut [RobotWork], &'a mut BlockLanes), &'a mut [f64]);
+/// A block of robots as the evaluation's loops hand it over: their values
+/// and work, the block's lanes, and their blocks of the derivative.
+type Block<'a> = (
+    ((&'a mut [f64], &'a mut [RobotWork]), &'a mut BlockLanes),
+    &'a mut [f64],
+);
 
 /// Pass 2 for a block of robots (`robots` from the block's first on),
 /// after [`coupling`]: the robots alone one by one ([`robot_dynamics`]),
 /// then each lane ([`lane_dynamics_n`]); each robot's failure into its
 /// work.
+#[allow(clippy::too_many_arguments)]
 fn block_dynamics(
+    n: usize,
+    values: &mut [f64],
     work: &mut [RobotWork],
     lanes: &mut BlockLanes,
     robots: &[RobotSpec],
@@ -1108,10 +1207,10 @@ fn block_dynamics(
     outputs: bool,
     dy: &mut [f64],
 ) {
-    let n = work.first().map_or(1, |w| w.n);
     for &k in &lanes.single {
-        let (w, block) = (&mut work[k], &mut dy[2 * n * k..2 * n * (k + 1)]);
-        w.failure = robot_dynamics(w, &robots[k], sync, t, outputs, block)
+        let (v, w) = (robot_values(values, n, k), &mut work[k]);
+        let block = &mut dy[2 * n * k..2 * n * (k + 1)];
+        w.failure = robot_dynamics(n, v, w, &robots[k], sync, t, outputs, block)
             .err()
             .map(Box::new);
     }
@@ -1126,13 +1225,13 @@ fn block_dynamics(
         // only as many lanes as the lane has robots are computed
         match lane.members.len() {
             ..=2 => with_joints!(n, |n| lane_dynamics_n::<2>(
-                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
+                n, values, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
             3 => with_joints!(n, |n| lane_dynamics_n::<3>(
-                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
+                n, values, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
             _ => with_joints!(n, |n| lane_dynamics_n::<LANES>(
-                n, work, lane, weights, scratch, robots, sync, t, outputs, dy
+                n, values, work, lane, weights, scratch, robots, sync, t, outputs, dy
             )),
         }
     }
@@ -1141,8 +1240,12 @@ fn block_dynamics(
 
 /// Pass 2 for one robot, after [`coupling`]: its models, the torque
 /// (eq. 2, + eq. 11 when `sync`), with `outputs` d and z (eqs. 4 and 7),
-/// and its block `dy` of the derivative (eq. 1).
+/// and its block `dy` of the derivative (eq. 1); `values` are its
+/// [`Parts`].
+#[allow(clippy::too_many_arguments)]
 fn robot_dynamics(
+    n: usize,
+    values: &mut [f64],
     w: &mut RobotWork,
     r: &RobotSpec,
     sync: bool,
@@ -1150,22 +1253,31 @@ fn robot_dynamics(
     outputs: bool,
     dy: &mut [f64],
 ) -> Result<(), SimulateError> {
-    with_joints!(w.n, |n| robot_dynamics_n(n, w, r, sync, t, outputs, dy))
+    // `RobotWork::new` gives every robot evaluated alone its work areas.
+    let Some(own) = w.models.as_deref_mut() else {
+        return Ok(());
+    };
+    with_joints!(n, |n| robot_dynamics_n(
+        n, values, own, r, sync, t, outputs, dy
+    ))
 }
 
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn robot_dynamics_n(
     n: usize,
-    w: &mut RobotWork,
+    values: &mut [f64],
+    own: &mut RobotModels,
     r: &RobotSpec,
     sync: bool,
     t: f64,
     outputs: bool,
     dy: &mut [f64],
 ) -> Result<(), SimulateError> {
-    robot_models(n, w, r);
-    robot_forces_n(n, w, r, sync, t, outputs)?;
-    let Parts { x, dx, a, rhs, .. } = Parts::split(&mut w.values, n);
+    robot_models(n, values, own, r);
+    robot_forces_n(n, values, &mut own.values, r, sync, t, outputs)?;
+    let Parts { x, dx, .. } = Parts::split(values, n);
+    let OwnParts { a, rhs, .. } = OwnParts::split(&mut own.values, n);
     if !cholesky_solve(n, a, rhs) {
         return Err(solve_failure(r, t, x, dx));
     }
@@ -1175,12 +1287,19 @@ fn robot_dynamics_n(
 }
 
 /// The plant's and the model's A, B, C of one robot at its x, x' into its
-/// work (its pair's joint evaluation, or the two separately).
+/// work `own` (its pair's joint evaluation, or the two separately).
 #[inline(always)]
-fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
-    let Parts {
-        x: xs,
-        dx: dxs,
+fn robot_models(n: usize, values: &mut [f64], own: &mut RobotModels, r: &RobotSpec) {
+    let Parts { x: xs, dx: dxs, .. } = Parts::split(values, n);
+    let (xs, dxs) = (&*xs, &*dxs);
+    let RobotModels {
+        values: own_values,
+        separate,
+        plant_ws,
+        model_ws,
+        pair_ws,
+    } = own;
+    let OwnParts {
         a,
         b,
         c,
@@ -1188,15 +1307,10 @@ fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
         bh,
         ch,
         ..
-    } = Parts::split(&mut w.values, n);
-    let (xs, dxs) = (&*xs, &*dxs);
-    // `RobotWork::new` gives every robot evaluated alone its work areas.
-    let Some(own) = w.models.as_deref_mut() else {
-        return;
-    };
-    match (&r.pair, own.separate.as_mut()) {
+    } = OwnParts::split(own_values, n);
+    match (&r.pair, separate.as_mut()) {
         (Some(pair), _) => pair.eval_pair_with(
-            &mut own.pair_ws,
+            pair_ws,
             xs,
             dxs,
             AbcMut { a, b, c },
@@ -1208,9 +1322,9 @@ fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
         ),
         (None, Some(m)) => {
             r.model
-                .eval_with(&mut own.model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
+                .eval_with(model_ws, xs, dxs, &mut m.ah, &mut m.bh, &mut m.ch);
             r.plant
-                .eval_with(&mut own.plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
+                .eval_with(plant_ws, xs, dxs, &mut m.a, &mut m.b, &mut m.c);
             for (to, from) in [
                 (a, m.a.as_slice()),
                 (b, m.b.as_slice()),
@@ -1230,11 +1344,12 @@ fn robot_models(n: usize, w: &mut RobotWork, r: &RobotSpec) {
 /// One robot's torques after its models and [`coupling`]: tau_s (eq. 11
 /// when `sync`), tau (eq. 2), its disturbance, with `outputs` d and z
 /// (eqs. 4 and 7), and the right-hand side `rhs` of A x'' = tau + w - B x'
-/// - C (eq. 1).
+/// - C (eq. 1); `values` are its [`Parts`], `own` its [`OwnParts`].
 #[inline(always)]
 fn robot_forces_n(
     n: usize,
-    w: &mut RobotWork,
+    values: &mut [f64],
+    own: &mut [f64],
     r: &RobotSpec,
     sync: bool,
     t: f64,
@@ -1251,6 +1366,9 @@ fn robot_forces_n(
         w: dist,
         d,
         z,
+        ..
+    } = Parts::split(values, n);
+    let OwnParts {
         rhs,
         a,
         b,
@@ -1264,8 +1382,7 @@ fn robot_forces_n(
         h1,
         h2,
         j: jw,
-        ..
-    } = Parts::split(&mut w.values, n);
+    } = OwnParts::split(own, n);
     let (gain, ks, h1, h2, jw) = (&*gain, &*ks, &*h1, &*h2, &*jw);
     let (dxs, e, q, qd, diff) = (&*dxs, &*e, &*q, &*qd, &*diff);
     let (a, b, c, ah, bh, ch) = (&*a, &*b, &*c, &*ah, &*bh, &*ch);
@@ -1280,7 +1397,7 @@ fn robot_forces_n(
     mat_vec_add(n, tau, 1.0, ah, qd);
     mat_vec_add(n, tau, 1.0, bh, q);
     mat_vec_add(n, tau, -1.0, gain, e);
-    disturbance_at(r.disturbance.as_ref(), &r.name, t, dist)?;
+    disturbance_at(r.disturbance.as_ref(), r, t, dist)?;
     if outputs {
         // d = w + (A^ - A) q' + (B^ - B) q + (C^ - C) (eq. 4)
         for k in 0..n {
@@ -1311,10 +1428,11 @@ fn robot_forces_n(
 }
 
 /// The disturbance w of robot `robot` at `t` into `dist` (zero without
-/// one), or why it cannot drive the plant: a value that is not finite.
+/// one), or why it cannot drive the plant: a value that is not finite
+/// (only then is the robot's spec read, for its name).
 fn disturbance_at(
     disturbance: Option<&Arc<dyn Disturbance>>,
-    robot: &str,
+    robot: &RobotSpec,
     t: f64,
     dist: &mut [f64],
 ) -> Result<(), SimulateError> {
@@ -1324,7 +1442,7 @@ fn disturbance_at(
     }
     match dist.iter().position(|v| !v.is_finite()) {
         Some(k) => Err(SimulateError::DisturbanceNotFinite {
-            robot: robot.to_owned(),
+            robot: robot.name.clone(),
             time: t,
             joint: k + 1,
             value: dist[k],
@@ -1368,6 +1486,7 @@ fn solve_failure(r: &RobotSpec, t: f64, xs: &[f64], dxs: &[f64]) -> SimulateErro
 #[inline(always)]
 fn lane_dynamics_n<const ACTIVE: usize>(
     n: usize,
+    values: &mut [f64],
     work: &mut [RobotWork],
     lane: &mut LaneWork,
     weights: &[Lane],
@@ -1400,8 +1519,8 @@ fn lane_dynamics_n<const ACTIVE: usize>(
         return;
     };
     for (&k, disturbance) in members.iter().zip(&*disturbances) {
-        let Parts { w: dist, .. } = Parts::split(&mut work[k].values, n);
-        work[k].failure = disturbance_at(disturbance.as_ref(), &robots[k].name, t, dist)
+        let Parts { w: dist, .. } = Parts::split(robot_values(values, n, k), n);
+        work[k].failure = disturbance_at(disturbance.as_ref(), &robots[k], t, dist)
             .err()
             .map(Box::new);
     }
@@ -1422,8 +1541,11 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     let (z, rhs) = rest.split_at_mut(n);
     {
         // spare lanes (not computed) read the last robot
-        let rows: [&[f64]; LANES] =
-            std::array::from_fn(|l| &work[members.get(l).copied().unwrap_or(last)].values[..]);
+        let len = robot_len(n);
+        let rows: [&[f64]; LANES] = std::array::from_fn(|l| {
+            let k = members.get(l).copied().unwrap_or(last);
+            &values[len * k..len * (k + 1)]
+        });
         let lane_of = |rank: usize, j: usize| -> Lane {
             first_lanes::<ACTIVE, LANES>(|l| rows[l][rank * n + j])
         };
@@ -1495,7 +1617,7 @@ fn lane_dynamics_n<const ACTIVE: usize>(
             d: robot_d,
             z: robot_z,
             ..
-        } = Parts::split(&mut w.values, n);
+        } = Parts::split(robot_values(values, n, k), n);
         for j in 0..n {
             robot_ts[j] = ts[j][l];
             robot_tau[j] = tau[j][l];
@@ -1587,7 +1709,7 @@ mod tests {
         let (mut xr, mut dxr, mut ddxr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         net.reference.eval(t, &mut xr, &mut dxr, &mut ddxr);
         for (i, r) in net.robots.iter().enumerate() {
-            let w = &cl.work[i];
+            let w = cl.robot(i);
             let o = 2 * n * i;
             let xdd = DVector::from_column_slice(&dy[o + n..o + 2 * n]);
             let v = DVector::from_column_slice;
@@ -1610,7 +1732,7 @@ mod tests {
             );
             let mut sum = DVector::zeros(n);
             for &j in &net.neighbours[i] {
-                sum += &we - v(cl.work[j].e());
+                sum += &we - v(cl.robot(j).e());
             }
             let z12 = &r.h1 * &we + (&r.h2 - &r.j * &r.ks) * &sum;
             assert!((&wz - z12).norm() < 1e-9, "robot {i}: z");
