@@ -1214,7 +1214,7 @@ impl simulate::ManipulatorPair for CompiledPair {
     /// output is NaN.
     fn eval_lanes_with(
         &self,
-        workspace: &LaneWorkspace,
+        workspace: &[Lane],
         registers: &mut [Lane],
         lanes: usize,
         inputs: &[Lane],
@@ -1228,10 +1228,10 @@ impl simulate::ManipulatorPair for CompiledPair {
         let ran = regs.len() == file
             && inputs.len() >= n
             && n <= constants.start
-            && workspace.values.len() == constants.len()
+            && workspace.len() == constants.len()
             && {
                 regs[..n].copy_from_slice(&inputs[..n]);
-                regs[constants].copy_from_slice(&workspace.values);
+                regs[constants].copy_from_slice(workspace);
                 match lanes {
                     ..=2 => self.tape.run_first_lanes_in::<2, LANES>(regs),
                     3 => self.tape.run_first_lanes_in::<3, LANES>(regs),

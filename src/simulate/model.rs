@@ -138,7 +138,8 @@ pub trait ManipulatorPair: Send + Sync {
         0
     }
     /// Evaluates the first `lanes` pairs of a
-    /// [`ManipulatorPair::lane_workspace`] at once in the caller's
+    /// [`ManipulatorPair::lane_workspace`] (`workspace`: its values,
+    /// wherever the caller keeps them) at once in the caller's
     /// `registers` (at least [`ManipulatorPair::lane_registers`] long; what
     /// they hold before is never read): `inputs` are `q` (n) then `dq`
     /// (n), a value per lane, and `out` receives per lane the plant's A, B
@@ -150,7 +151,7 @@ pub trait ManipulatorPair: Send + Sync {
     /// class) writes NaN.
     fn eval_lanes_with(
         &self,
-        workspace: &LaneWorkspace,
+        workspace: &[Lane],
         registers: &mut [Lane],
         lanes: usize,
         inputs: &[Lane],

@@ -25,7 +25,14 @@
 //! overlapped, and a lane of fewer robots computing only theirs; such
 //! robots keep no register file of their own, and their lane only its
 //! models' constants: the models run in one register file per block.
+//!
+//! What a pass reads of each robot lies in a few slabs in robot order
+//! (docs/simulate.md, "The per-robot hot footprint"): every robot's values
+//! in one ([`ClosedLoop::values`]), every lane's Ks and constants in one
+//! per block ([`BlockLanes::values`]), the lanes' robots and disturbances
+//! inline, and one pair per lane class runs all its lanes.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -35,7 +42,7 @@ use nalgebra::{DMatrix, DVector};
 use super::linalg::{
     cholesky_solve, cholesky_solve_lanes, first_lanes, lane_mat_vec_add, mat_vec_add,
 };
-use super::model::{AbcMut, Lane, LaneWorkspace, Manipulator, ManipulatorPair, Workspace, LANES};
+use super::model::{AbcMut, Lane, Manipulator, ManipulatorPair, Workspace, LANES};
 use super::ode::OdeSystem;
 use super::signal::{Disturbance, Reference};
 use super::SimulateError;
@@ -571,6 +578,10 @@ struct BlockLanes {
     /// lanes of robots with equal K, H1, H2, J (a fleet's, usually) read
     /// one copy of them.
     weights: Vec<LaneWeights>,
+    /// Every lane's Ks (n x n, column-major) and models' constants
+    /// ([`ManipulatorPair::lane_workspace`]), lane after lane
+    /// ([`LaneWork::values`]): a pass over the block's lanes streams them.
+    values: Vec<Lane>,
     /// The lanes' scratch (one lane at a time).
     scratch: LaneScratch,
     /// Block-local indices, ascending.
@@ -581,8 +592,11 @@ struct BlockLanes {
 }
 
 impl BlockLanes {
-    /// The lanes of the block of robots `block`.
-    fn new(n: usize, block: &[RobotSpec]) -> BlockLanes {
+    /// The lanes of the block of robots `block`; a lane runs the pair of
+    /// the first robot of its class in `programs` (one per lane class,
+    /// added to on a new class), so that a pass reads a few pairs, not
+    /// every lane's first robot's.
+    fn new(n: usize, block: &[RobotSpec], programs: &mut Vec<ClassPair>) -> BlockLanes {
         let mut classes: Vec<(usize, Vec<usize>)> = Vec::new();
         let mut single = Vec::new();
         for (k, r) in block.iter().enumerate() {
@@ -594,14 +608,22 @@ impl BlockLanes {
                 None => single.push(k),
             }
         }
-        let (mut lanes, mut weights) = (Vec::new(), Vec::new());
-        for group in classes
+        let (mut lanes, mut weights, mut values) = (Vec::new(), Vec::new(), Vec::new());
+        for (class, group) in classes
             .iter()
-            .flat_map(|(_, members)| members.chunks(LANES))
+            .flat_map(|(class, members)| members.chunks(LANES).map(move |g| (*class, g)))
         {
             match (group, block[group[0]].pair.as_ref()) {
                 ([_, _, ..], Some(pair)) => {
-                    lanes.push(LaneWork::new(n, pair, group, block, &mut weights))
+                    let pair = match programs.iter().find(|(c, _)| *c == class) {
+                        Some((_, first)) => Arc::clone(first),
+                        None => {
+                            programs.push((class, Arc::clone(pair)));
+                            Arc::clone(pair)
+                        }
+                    };
+                    let (to, from) = (&mut weights, &mut values);
+                    lanes.push(LaneWork::new(n, pair, group, block, to, from));
                 }
                 _ => single.extend_from_slice(group),
             }
@@ -615,6 +637,7 @@ impl BlockLanes {
         BlockLanes {
             lanes,
             weights,
+            values,
             scratch: LaneScratch::new(n, registers),
             single,
             failed: false,
@@ -631,22 +654,26 @@ impl BlockLanes {
 /// (the spare lanes' constants and gains repeat the last robot's; they are
 /// not computed).
 struct LaneWork {
-    /// The robots, block-local indices (1 to [`LANES`] of them).
-    members: Vec<usize>,
-    /// The pair of the first robot (all are of its lane class).
+    /// The robots, block-local indices: the first `count` (2 to [`LANES`]).
+    members: [usize; LANES],
+    count: usize,
+    /// The pair that runs the lane's program (of the first robot of its
+    /// lane class, [`BlockLanes::new`]: every pair of the class runs it).
     pair: Arc<dyn ManipulatorPair>,
     /// The robots' disturbances (here, not read from the robots' specs).
-    disturbances: Vec<Option<Arc<dyn Disturbance>>>,
-    /// The pairs' lane work area ([`ManipulatorPair::lane_workspace`]:
-    /// their constants; the rest of their evaluation is in the block's
-    /// [`LaneScratch::registers`]).
-    models: LaneWorkspace,
-    /// The robots' Ks (n x n, column-major).
-    ks: Vec<Lane>,
+    disturbances: [Option<Arc<dyn Disturbance>>; LANES],
+    /// Where the robots' Ks (n x n) and then their pairs' lane work area
+    /// ([`ManipulatorPair::lane_workspace`]: their constants; the rest of
+    /// their evaluation is in the block's [`LaneScratch::registers`]) sit
+    /// in the block's [`BlockLanes::values`].
+    values: Range<usize>,
     /// Which of its block's [`BlockLanes::weights`] holds the robots' K,
     /// H1, H2, J.
     weights: usize,
 }
+
+/// A lane class and the pair of its first robot, which runs its lanes.
+type ClassPair = (usize, Arc<dyn ManipulatorPair>);
 
 /// The K, H1, H2, J (n x n each, column-major, in that order) of the robots
 /// of a lane, a value per lane.
@@ -690,14 +717,16 @@ const LANE_VECTORS: usize = 10;
 
 impl LaneWork {
     /// The lane work of the robots `members` of `block` (block-local
-    /// indices, at most [`LANES`], with pairs of `pair`'s lane class); its
-    /// weights are found in, or added to, the block's `weights`.
+    /// indices, 2 to [`LANES`], with pairs of `pair`'s lane class); its
+    /// weights are found in, or added to, the block's `weights`, its Ks
+    /// and constants appended to the block's `values`.
     fn new(
         n: usize,
-        pair: &Arc<dyn ManipulatorPair>,
+        pair: Arc<dyn ManipulatorPair>,
         members: &[usize],
         block: &[RobotSpec],
         weights: &mut Vec<LaneWeights>,
+        values: &mut Vec<Lane>,
     ) -> LaneWork {
         let files: Vec<Workspace> = members
             .iter()
@@ -738,15 +767,17 @@ impl LaneWork {
                 weights.len() - 1
             }
         };
+        let start = values.len();
+        values.extend(lanes_of(&[|r| &r.ks]));
+        values.extend(pair.lane_workspace(files).values);
         LaneWork {
-            members: members.to_vec(),
-            pair: Arc::clone(pair),
-            disturbances: members
-                .iter()
-                .map(|&k| block[k].disturbance.clone())
-                .collect(),
-            models: pair.lane_workspace(files),
-            ks: lanes_of(&[|r| &r.ks]),
+            members: std::array::from_fn(|l| members[l.min(members.len() - 1)]),
+            count: members.len(),
+            disturbances: std::array::from_fn(|l| {
+                members.get(l).and_then(|&k| block[k].disturbance.clone())
+            }),
+            pair,
+            values: start..values.len(),
             weights: index,
         }
     }
@@ -800,10 +831,11 @@ impl<'a> ClosedLoop<'a> {
         let parallel = steps_in_parallel(net);
         let degrees: usize = net.neighbours.iter().map(Vec::len).sum();
         let block = robots_per_block(net.robots.len(), rayon::current_num_threads());
+        let mut programs = Vec::new();
         let blocks: Vec<BlockLanes> = net
             .robots
             .chunks(block)
-            .map(|block| BlockLanes::new(n, block))
+            .map(|block| BlockLanes::new(n, block, &mut programs))
             .collect();
         let work = net
             .robots
@@ -1217,21 +1249,55 @@ fn block_dynamics(
     let BlockLanes {
         lanes: list,
         weights,
+        values: lane_values,
         scratch,
         ..
     } = lanes;
-    for lane in list.iter_mut() {
+    for lane in list.iter() {
         let weights = &weights[lane.weights][..];
         // only as many lanes as the lane has robots are computed
-        match lane.members.len() {
+        match lane.count {
             ..=2 => with_joints!(n, |n| lane_dynamics_n::<2>(
-                n, values, work, lane, weights, scratch, robots, sync, t, outputs, dy
+                n,
+                values,
+                work,
+                lane,
+                weights,
+                lane_values,
+                scratch,
+                robots,
+                sync,
+                t,
+                outputs,
+                dy
             )),
             3 => with_joints!(n, |n| lane_dynamics_n::<3>(
-                n, values, work, lane, weights, scratch, robots, sync, t, outputs, dy
+                n,
+                values,
+                work,
+                lane,
+                weights,
+                lane_values,
+                scratch,
+                robots,
+                sync,
+                t,
+                outputs,
+                dy
             )),
             _ => with_joints!(n, |n| lane_dynamics_n::<LANES>(
-                n, values, work, lane, weights, scratch, robots, sync, t, outputs, dy
+                n,
+                values,
+                work,
+                lane,
+                weights,
+                lane_values,
+                scratch,
+                robots,
+                sync,
+                t,
+                outputs,
+                dy
             )),
         }
     }
@@ -1488,8 +1554,9 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     n: usize,
     values: &mut [f64],
     work: &mut [RobotWork],
-    lane: &mut LaneWork,
+    lane: &LaneWork,
     weights: &[Lane],
+    lane_values: &[Lane],
     scratch: &mut LaneScratch,
     robots: &[RobotSpec],
     sync: bool,
@@ -1500,10 +1567,10 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     let (nn, m) = (n * n, 2 * n * n + n);
     let LaneWork {
         members,
+        count,
         pair,
         disturbances,
-        models,
-        ks,
+        values: at,
         ..
     } = lane;
     let LaneScratch {
@@ -1514,11 +1581,11 @@ fn lane_dynamics_n<const ACTIVE: usize>(
         a,
         dm,
     } = scratch;
-    let members = &members[..members.len().min(ACTIVE)];
+    let members = &members[..(*count).min(ACTIVE)];
     let Some(&last) = members.last() else {
         return;
     };
-    for (&k, disturbance) in members.iter().zip(&*disturbances) {
+    for (&k, disturbance) in members.iter().zip(disturbances) {
         let Parts { w: dist, .. } = Parts::split(robot_values(values, n, k), n);
         work[k].failure = disturbance_at(disturbance.as_ref(), &robots[k], t, dist)
             .err()
@@ -1559,7 +1626,8 @@ fn lane_dynamics_n<const ACTIVE: usize>(
             dist[j] = lane_of(W, j);
         }
     }
-    pair.eval_lanes_with(models, registers, ACTIVE, inputs, abc);
+    let (ks, constants) = lane_values[at.clone()].split_at(nn);
+    pair.eval_lanes_with(constants, registers, ACTIVE, inputs, abc);
     let (e, q, qd, diff, dist) = (&*e, &*q, &*qd, &*diff, &*dist);
     let (plant, model) = abc.split_at(m);
     let (pa, rest) = plant.split_at(nn);
@@ -1567,7 +1635,6 @@ fn lane_dynamics_n<const ACTIVE: usize>(
     let (ah, rest) = model.split_at(nn);
     let (bh, ch) = rest.split_at(nn);
     let (gain, rest) = weights[..4 * nn].split_at(nn);
-    let ks = &ks[..nn];
     let (h1, rest) = rest.split_at(nn);
     let (h2, jw) = rest.split_at(nn);
     ts.fill([0.0; LANES]);
