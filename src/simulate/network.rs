@@ -987,6 +987,24 @@ impl<'a> ClosedLoop<'a> {
         let sync = self.sync;
         let block = self.block;
         let len = robot_len(n);
+        // Pass 2 of the block whose first robot is `first`.
+        let dynamics_of = |first: usize,
+                           values: &mut [f64],
+                           work: &mut [RobotWork],
+                           lanes: &mut BlockLanes,
+                           dy: &mut [f64]| {
+            block_dynamics(
+                n,
+                values,
+                work,
+                lanes,
+                &robots[first..],
+                sync,
+                t,
+                outputs,
+                dy,
+            );
+        };
         if self.one_pass {
             // Errors, the neighbours' errors recomputed, the rest.
             let step = |(c, (((values, work), lanes), dy)): (usize, Block<'_>)| {
@@ -996,25 +1014,17 @@ impl<'a> ClosedLoop<'a> {
                     robot_errors(v, reference, &y[o..o + 2 * n], &mut []);
                     coupling_recomputed(n, v, betas, neighbours(first + k), reference, y);
                 }
-                block_dynamics(
-                    n,
-                    values,
-                    work,
-                    lanes,
-                    &robots[first..],
-                    sync,
-                    t,
-                    outputs,
-                    dy,
-                );
+                dynamics_of(first, values, work, lanes, dy);
             };
-            self.values
-                .par_chunks_mut(len * block)
-                .zip(self.work.par_chunks_mut(block))
-                .zip(self.blocks.par_iter_mut())
-                .zip(dy.par_chunks_mut(2 * n * block))
-                .enumerate()
-                .for_each(step);
+            par_blocks(
+                &mut self.values,
+                &mut self.work,
+                &mut self.blocks,
+                dy,
+                n,
+                block,
+            )
+            .for_each(step);
         } else if self.parallel {
             // Pass 1: errors (eq. 3) and the auxiliary q, q'.
             let errors = |(i, (v, e)): (usize, (&mut [f64], &mut [f64]))| {
@@ -1034,25 +1044,17 @@ impl<'a> ClosedLoop<'a> {
                 for (k, v) in values.chunks_exact_mut(len).enumerate() {
                     coupling(n, v, neighbours(first + k), e_all);
                 }
-                block_dynamics(
-                    n,
-                    values,
-                    work,
-                    lanes,
-                    &robots[first..],
-                    sync,
-                    t,
-                    outputs,
-                    dy,
-                );
+                dynamics_of(first, values, work, lanes, dy);
             };
-            self.values
-                .par_chunks_mut(len * block)
-                .zip(self.work.par_chunks_mut(block))
-                .zip(self.blocks.par_iter_mut())
-                .zip(dy.par_chunks_mut(2 * n * block))
-                .enumerate()
-                .for_each(dynamics);
+            par_blocks(
+                &mut self.values,
+                &mut self.work,
+                &mut self.blocks,
+                dy,
+                n,
+                block,
+            )
+            .for_each(dynamics);
         } else {
             // The two passes on this thread, the joint count a literal
             // for both (one dispatch per evaluation, not one per robot).
@@ -1068,17 +1070,7 @@ impl<'a> ClosedLoop<'a> {
                 .zip(dy.chunks_mut(2 * n * block))
                 .enumerate()
             {
-                block_dynamics(
-                    n,
-                    values,
-                    work,
-                    lanes,
-                    &robots[c * block..],
-                    sync,
-                    t,
-                    outputs,
-                    dy,
-                );
+                dynamics_of(c * block, values, work, lanes, dy);
             }
         }
         let failed = self.blocks.iter().position(|b| b.failed);
@@ -1256,6 +1248,24 @@ fn coupling_recomputed(
             }
         }
     })
+}
+
+/// The blocks of `block` robots (`n` joints) in parallel, numbered: their
+/// values, work, lanes and blocks of the derivative `dy`.
+fn par_blocks<'a>(
+    values: &'a mut [f64],
+    work: &'a mut [RobotWork],
+    blocks: &'a mut [BlockLanes],
+    dy: &'a mut [f64],
+    n: usize,
+    block: usize,
+) -> impl IndexedParallelIterator<Item = (usize, Block<'a>)> {
+    values
+        .par_chunks_mut(robot_len(n) * block)
+        .zip(work.par_chunks_mut(block))
+        .zip(blocks.par_iter_mut())
+        .zip(dy.par_chunks_mut(2 * n * block))
+        .enumerate()
 }
 
 /// A block of robots as the evaluation's loops hand it over: their values
