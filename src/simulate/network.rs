@@ -760,9 +760,11 @@ impl LaneWork {
                 .collect()
         };
         let own = lanes_of(&[|r| &r.k, |r| &r.h1, |r| &r.h2, |r| &r.j]);
-        let bits =
-            |w: &LaneWeights| -> Vec<u64> { w.iter().flatten().map(|v| v.to_bits()).collect() };
-        let index = match weights.iter().position(|w| bits(w) == bits(&own)) {
+        // equal weights: the same bits (no allocation per comparison)
+        fn bits(w: &[Lane]) -> impl Iterator<Item = u64> + '_ {
+            w.iter().flatten().map(|v| v.to_bits())
+        }
+        let index = match weights.iter().position(|w| bits(w).eq(bits(&own))) {
             Some(index) => index,
             None => {
                 weights.push(own);
@@ -1328,49 +1330,28 @@ fn block_dynamics_n(
     for lane in list.iter() {
         let weights = &weights[lane.weights][..];
         // only as many lanes as the lane has robots are computed
+        macro_rules! lane_with {
+            ($active:expr) => {
+                lane_dynamics_n::<$active>(
+                    n,
+                    values,
+                    work,
+                    lane,
+                    weights,
+                    lane_values,
+                    scratch,
+                    robots,
+                    sync,
+                    t,
+                    outputs,
+                    dy,
+                )
+            };
+        }
         match lane.count {
-            ..=2 => lane_dynamics_n::<2>(
-                n,
-                values,
-                work,
-                lane,
-                weights,
-                lane_values,
-                scratch,
-                robots,
-                sync,
-                t,
-                outputs,
-                dy,
-            ),
-            3 => lane_dynamics_n::<3>(
-                n,
-                values,
-                work,
-                lane,
-                weights,
-                lane_values,
-                scratch,
-                robots,
-                sync,
-                t,
-                outputs,
-                dy,
-            ),
-            _ => lane_dynamics_n::<LANES>(
-                n,
-                values,
-                work,
-                lane,
-                weights,
-                lane_values,
-                scratch,
-                robots,
-                sync,
-                t,
-                outputs,
-                dy,
-            ),
+            ..=2 => lane_with!(2),
+            3 => lane_with!(3),
+            _ => lane_with!(LANES),
         }
     }
     lanes.failed = work.iter().any(|w| w.failure.is_some());
